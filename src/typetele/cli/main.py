@@ -1,0 +1,38 @@
+"""Entry point of the ``typetele`` command.
+
+Each command group lives in its own module and is attached here; modules import
+their heavy dependencies inside the command functions so ``typetele --help`` is fast.
+"""
+
+from __future__ import annotations
+
+import typer
+
+from typetele import __version__
+from typetele.cli import bench, library
+
+app = typer.Typer(
+    name="typetele",
+    help="TypeTele: type-guided dexterous teleoperation (simulated by default).",
+    no_args_is_help=True,
+    pretty_exceptions_show_locals=False,
+)
+app.add_typer(library.app, name="library", help="Browse, check and draw the manipulation type library.")
+app.add_typer(bench.app, name="bench", help="Benchmarks that print measured numbers.")
+
+
+def _version(value: bool) -> None:
+    if value:
+        typer.echo(f"typetele {__version__}")
+        raise typer.Exit()
+
+
+@app.callback()
+def main(
+    version: bool = typer.Option(False, "--version", callback=_version, is_eager=True, help="Print the version."),
+) -> None:
+    """TypeTele command line."""
+
+
+if __name__ == "__main__":
+    app()

@@ -1,0 +1,159 @@
+"""A hand fixed at the origin with optional static objects: for designing, checking and rendering postures."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+import numpy.typing as npt
+
+from typetele.library.schema import RepresentativeObject
+from typetele.robots.hands import HandModel, build_hand_spec, load_hand
+
+FloatArray = npt.NDArray[np.float64]
+OBJECT_RGBA = (0.95, 0.62, 0.2, 0.55)
+
+
+def mirrored_object(obj: RepresentativeObject) -> RepresentativeObject:
+    """The same object for the other hand: reflected across the palm's x-z plane."""
+    x, y, z = obj.pos
+    w, qx, qy, qz = obj.quat
+    return RepresentativeObject(
+        shape=obj.shape, size=obj.size, size_class=obj.size_class, pos=(x, -y, z), quat=(w, -qx, qy, -qz)
+    )
+
+
+def object_for_hand(obj: RepresentativeObject, hand: HandModel) -> RepresentativeObject:
+    """Objects are stored in the right hand's palm frame; left hands get the mirror image."""
+    return mirrored_object(obj) if hand.spec.side == "left" else obj
+
+
+_SHAPES = {
+    "sphere": mujoco.mjtGeom.mjGEOM_SPHERE,
+    "cylinder": mujoco.mjtGeom.mjGEOM_CYLINDER,
+    "box": mujoco.mjtGeom.mjGEOM_BOX,
+}
+
+
+@dataclass(eq=False)
+class PostureScene:
+    """A compiled hand-plus-objects model and helpers to pose it and read contacts.
+
+    Attributes:
+        hand: the hand model the scene was built from (joint order is the same).
+        model, data: MuJoCo model and data of the scene.
+        object_geoms: geom ids of the objects, in the order given.
+    """
+
+    hand: HandModel
+    model: mujoco.MjModel
+    data: mujoco.MjData
+    object_geoms: tuple[int, ...]
+
+    def pose(self, q: FloatArray) -> None:
+        """Set the hand joints (n_joints,) rad and update positions and contacts."""
+        self.data.qpos[: self.hand.n_joints] = q
+        mujoco.mj_fwdPosition(self.model, self.data)
+
+    def _contacts(self) -> list[tuple[int, int, float]]:
+        n = self.data.ncon
+        return [(int(c.geom1), int(c.geom2), float(c.dist)) for c in self.data.contact[:n]]
+
+    def self_collisions(self, q: FloatArray, tolerance: float = 0.0) -> list[tuple[str, str, float]]:
+        """Pairs of hand bodies in contact at ``q`` deeper than ``tolerance`` m: (body1, body2, depth)."""
+        self.pose(q)
+        found = []
+        objects = set(self.object_geoms)
+        for g1, g2, dist in self._contacts():
+            if g1 in objects or g2 in objects or dist >= -tolerance:
+                continue
+            b1 = self.model.body(self.model.geom_bodyid[g1]).name
+            b2 = self.model.body(self.model.geom_bodyid[g2]).name
+            found.append((b1, b2, -dist))
+        return found
+
+    def object_penetration(self, q: FloatArray, bodies: set[int] | None = None) -> float:
+        """Deepest penetration (m, >= 0) of hand geoms into the objects at ``q``.
+
+        Args:
+            bodies: restrict to hand geoms on these body ids (default: all).
+        """
+        self.pose(q)
+        objects = set(self.object_geoms)
+        depth = 0.0
+        for g1, g2, dist in self._contacts():
+            if (g1 in objects) == (g2 in objects):
+                continue
+            hand_geom = g2 if g1 in objects else g1
+            if bodies is not None and int(self.model.geom_bodyid[hand_geom]) not in bodies:
+                continue
+            depth = max(depth, -dist)
+        return depth
+
+    def distance_to_objects(self, q: FloatArray, body_ids: set[int], cutoff: float = 0.05) -> float:
+        """Smallest signed distance (m) from geoms of ``body_ids`` to any object at ``q``."""
+        self.pose(q)
+        best = cutoff
+        for g in range(self.model.ngeom):
+            if int(self.model.geom_bodyid[g]) not in body_ids or self.model.geom_contype[g] == 0:
+                continue
+            for o in self.object_geoms:
+                best = min(best, mujoco.mj_geomDistance(self.model, self.data, g, o, cutoff, None))
+        return best
+
+    def finger_bodies(self, finger: str) -> set[int]:
+        """Body ids of the links moved by ``finger``'s joints."""
+        joints = self.hand.finger_joints[finger]
+        return {int(self.model.jnt_bodyid[j]) for j in joints}
+
+
+def build_posture_scene(
+    hand_name: str, objects: Sequence[RepresentativeObject] = (), *, for_render: bool = False
+) -> PostureScene:
+    """A scene of hand ``hand_name`` at the origin with ``objects`` (already in its palm frame)."""
+    hand = load_hand(hand_name)
+    spec = build_hand_spec(hand_name)
+    spec.option.gravity = [0, 0, 0]
+    object_names = []
+    for i, obj in enumerate(objects):
+        if obj.shape == "none":
+            continue
+        size = list(obj.size) + [0.0] * (3 - len(obj.size))
+        name = f"design_object_{i}"
+        spec.worldbody.add_geom(
+            name=name,
+            type=_SHAPES[obj.shape],
+            size=size,
+            pos=list(obj.pos),
+            quat=list(obj.quat),
+            rgba=list(OBJECT_RGBA),
+            contype=1,
+            conaffinity=1,
+            group=2,
+        )
+        object_names.append(name)
+    if for_render:
+        _add_render_dressing(spec)
+    model = spec.compile()
+    data = mujoco.MjData(model)
+    ids = tuple(model.geom(n).id for n in object_names)
+    return PostureScene(hand=hand, model=model, data=data, object_geoms=ids)
+
+
+def _add_render_dressing(spec: mujoco.MjSpec) -> None:
+    """Soft lights, a light grey hand, and a gradient sky for readable pictures."""
+    spec.visual.headlight.ambient = [0.35, 0.35, 0.35]
+    spec.visual.headlight.diffuse = [0.5, 0.5, 0.5]
+    spec.visual.headlight.specular = [0.1, 0.1, 0.1]
+    spec.worldbody.add_light(pos=[0.0, 0.0, 0.6], dir=[0, 0, -1], diffuse=[0.55, 0.55, 0.55])
+    spec.worldbody.add_light(pos=[0.0, 0.0, -0.6], dir=[0, 0, 1], diffuse=[0.55, 0.55, 0.55])
+    sky = spec.add_texture(name="typetele_sky", type=mujoco.mjtTexture.mjTEXTURE_SKYBOX)
+    sky.builtin = mujoco.mjtBuiltin.mjBUILTIN_GRADIENT
+    sky.rgb1 = [0.98, 0.98, 1.0]
+    sky.rgb2 = [0.82, 0.86, 0.92]
+    sky.width = sky.height = 256
+    for material in spec.materials:
+        if material.name == "black":
+            material.rgba = [0.28, 0.30, 0.34, 1]

@@ -1,0 +1,104 @@
+"""Pictures of postures: one type side by side (stretch, contract) and a labelled gallery."""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+import numpy.typing as npt
+
+from typetele.library.posture_scene import build_posture_scene, object_for_hand
+from typetele.library.schema import ManipulationType
+
+FloatArray = npt.NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class View:
+    """Free-camera parameters in the palm frame (deg, m)."""
+
+    azimuth: float
+    elevation: float
+    distance: float
+    lookat: tuple[float, float, float]
+
+
+# Views that show the palm side with the fingers pointing up in the picture.
+VIEWS: dict[str, View] = {
+    "leap": View(azimuth=200.0, elevation=-38.0, distance=0.36, lookat=(0.04, -0.02, -0.06)),
+    "allegro": View(azimuth=160.0, elevation=-10.0, distance=0.42, lookat=(0.0, 0.0, 0.06)),
+    "shadow": View(azimuth=90.0, elevation=-10.0, distance=0.45, lookat=(0.0, -0.02, 0.1)),
+    "inspire": View(azimuth=180.0, elevation=-10.0, distance=0.42, lookat=(0.0, 0.0, 0.1)),
+}
+
+
+def _ensure_gl() -> None:
+    os.environ.setdefault("MUJOCO_GL", "egl")
+
+
+def render_postures(
+    hand_name: str,
+    postures: Sequence[FloatArray],
+    kind: ManipulationType | None = None,
+    role: str | None = None,
+    *,
+    width: int = 360,
+    height: int = 360,
+) -> list[npt.NDArray[np.uint8]]:
+    """(height, width, 3) RGB images of ``hand_name`` in each posture, with the type's design objects."""
+    _ensure_gl()
+    import mujoco
+
+    from typetele.robots.hands import load_hand
+
+    hand = load_hand(hand_name)
+    objects = []
+    if kind is not None:
+        chosen = kind.roles[role] if role else kind.role_for(hand.spec.side)
+        objects = [object_for_hand(o, hand) for o in chosen.objects]
+    scene = build_posture_scene(hand_name, objects, for_render=True)
+    view = VIEWS.get(hand.spec.family, VIEWS["leap"])
+    camera = mujoco.MjvCamera()
+    camera.azimuth, camera.elevation, camera.distance = view.azimuth, view.elevation, view.distance
+    lookat = np.array(view.lookat)
+    if hand.spec.side == "left" and hand.spec.family == "leap":
+        lookat[1] = -lookat[1]
+        camera.azimuth = 180.0 - view.azimuth
+    camera.lookat[:] = lookat
+    option = mujoco.MjvOption()
+    option.geomgroup[:] = [1, 1, 1, 0, 0, 0]
+    images = []
+    with mujoco.Renderer(scene.model, height, width) as renderer:
+        for q in postures:
+            scene.pose(q)
+            renderer.update_scene(scene.data, camera, scene_option=option)
+            images.append(renderer.render().copy())
+    return images
+
+
+def _font(size: int):  # noqa: ANN202 - PIL font type differs by build
+    from PIL import ImageFont
+
+    try:
+        return ImageFont.load_default(size=size)
+    except TypeError:  # older Pillow
+        return ImageFont.load_default()
+
+
+def type_sheet(kind: ManipulationType, hand_name: str, library_vectors, role: str | None = None):  # noqa: ANN001, ANN201
+    """PIL image: stretch and contract side by side with a title."""
+    from PIL import Image, ImageDraw
+
+    vectors = library_vectors(kind.id, hand_name, role)
+    stretch, contract = render_postures(hand_name, [vectors.stretch, vectors.contract], kind, role)
+    h, w, _ = stretch.shape
+    sheet = Image.new("RGB", (2 * w, h + 56), "white")
+    sheet.paste(Image.fromarray(stretch), (0, 56))
+    sheet.paste(Image.fromarray(contract), (w, 56))
+    draw = ImageDraw.Draw(sheet)
+    draw.text((10, 6), f"{kind.name}  ({kind.id}, {hand_name}{', ' + role if role else ''})", fill="black", font=_font(18))
+    draw.text((10, 32), "stretch", fill=(90, 90, 90), font=_font(15))
+    draw.text((w + 10, 32), "contract", fill=(90, 90, 90), font=_font(15))
+    return sheet

@@ -1,0 +1,358 @@
+"""The data model of a dexterous manipulation type, parsed and checked from a dict.
+
+A type file (JSON) looks like::
+
+    {
+      "id": "tip_pinch", "name": "Tip Pinch", "category": "general_grasp",
+      "description": "...",
+      "attributes": {"hand_posture": "...", "object_categories": [...], "contact_parts": [...],
+                     "part_geometry": [...], "grasp_direction": "...", "purpose": [...]},
+      "roles": {"hand": {"finger_roles": {"thumb": "thumb", "index": "index",
+                                           "middle": "fixed", "ring": "fixed"},
+                         "objects": [{"shape": "sphere", "size": [0.006], "size_class": "tiny",
+                                      "pos": [x, y, z], "fingers": ["thumb", "index"]}],
+                         "postures": {"leap_right": {"stretch": {joint: rad}, "contract": {joint: rad}},
+                                      "leap_left": {...}}}},
+      "hand_roles": {"left": "hand", "right": "hand"}
+    }
+
+A single-hand type has one role, ``"hand"``, that either hand may take. A bimanual
+type has a role per hand (``holder`` and ``operator``, say) and ``hand_roles`` says
+which hand takes which. ``finger_roles`` maps each robot finger to the human finger
+that drives it, or to ``"fixed"``: held at its stretch posture. Fingers a type does
+not list follow the human finger of the same name.
+"""
+
+from __future__ import annotations
+
+import re
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+
+from typetele.errors import LibraryError, UnknownNameError
+from typetele.library.taxonomy import CATEGORIES, is_bimanual
+from typetele.robots.fingers import FINGERS, SIDES
+
+FloatArray = npt.NDArray[np.float64]
+
+FIXED = "fixed"
+SINGLE_HAND_ROLE = "hand"
+ATTRIBUTE_TEXT_FIELDS = ("hand_posture", "grasp_direction")
+ATTRIBUTE_LIST_FIELDS = ("object_categories", "contact_parts", "part_geometry", "purpose")
+OBJECT_SHAPES = ("sphere", "cylinder", "box", "none")
+SIZE_CLASSES = ("tiny", "small", "medium", "large", "extra_large")
+_ID_PATTERN = re.compile(r"^[a-z][a-z0-9_]*$")
+
+
+@dataclass(frozen=True, kw_only=True)
+class Attributes:
+    """The six annotated attributes of the paper (used by retrieval)."""
+
+    hand_posture: str
+    object_categories: tuple[str, ...]
+    contact_parts: tuple[str, ...]
+    part_geometry: tuple[str, ...]
+    grasp_direction: str
+    purpose: tuple[str, ...]
+
+    def as_dict(self) -> dict[str, Any]:
+        return {
+            "hand_posture": self.hand_posture,
+            "object_categories": list(self.object_categories),
+            "contact_parts": list(self.contact_parts),
+            "part_geometry": list(self.part_geometry),
+            "grasp_direction": self.grasp_direction,
+            "purpose": list(self.purpose),
+        }
+
+
+@dataclass(frozen=True, kw_only=True)
+class RepresentativeObject:
+    """The object a posture was designed to close on.
+
+    Attributes:
+        shape: one of ``OBJECT_SHAPES``.
+        size: sphere (radius,), cylinder (radius, half-length), box (half-extents x3), m.
+        size_class: one of ``SIZE_CLASSES``.
+        pos: (3,) m centre in the palm frame of the right hand (mirrored for the left).
+        quat: (4,) wxyz orientation in the same frame.
+        fingers: robot fingers that close on this object (empty: every moving finger).
+    """
+
+    shape: str
+    size: tuple[float, ...]
+    size_class: str
+    pos: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    quat: tuple[float, float, float, float] = (1.0, 0.0, 0.0, 0.0)
+    fingers: tuple[str, ...] = ()
+
+    def as_dict(self) -> dict[str, Any]:
+        out: dict[str, Any] = {
+            "shape": self.shape,
+            "size": list(self.size),
+            "size_class": self.size_class,
+            "pos": list(self.pos),
+            "quat": list(self.quat),
+        }
+        if self.fingers:
+            out["fingers"] = list(self.fingers)
+        return out
+
+
+@dataclass(frozen=True, kw_only=True)
+class Posture:
+    """Stretch and contract joint angles of one hand, ``{joint name: rad}``."""
+
+    stretch: Mapping[str, float]
+    contract: Mapping[str, float]
+
+
+@dataclass(frozen=True, kw_only=True)
+class Role:
+    """What one hand does in a type: its finger roles, design object and postures per hand model."""
+
+    name: str
+    finger_roles: Mapping[str, str]
+    postures: Mapping[str, Posture]
+    objects: tuple[RepresentativeObject, ...] = ()
+
+    def human_finger(self, robot_finger: str) -> str:
+        """The human finger driving ``robot_finger``, or ``"fixed"``."""
+        return self.finger_roles.get(robot_finger, robot_finger)
+
+
+@dataclass(frozen=True, kw_only=True)
+class ManipulationType:
+    """One dexterous manipulation type of the library."""
+
+    id: str
+    name: str
+    category: str
+    description: str
+    attributes: Attributes
+    roles: Mapping[str, Role]
+    hand_roles: Mapping[str, str]
+    source: str = "<memory>"
+    extra: Mapping[str, Any] = field(default_factory=dict)
+
+    @property
+    def bimanual(self) -> bool:
+        return is_bimanual(self.category)
+
+    @property
+    def hands(self) -> tuple[str, ...]:
+        """Hand models that have postures for every role of this type, sorted."""
+        per_role = [set(role.postures) for role in self.roles.values()]
+        return tuple(sorted(set.intersection(*per_role))) if per_role else ()
+
+    def role_for(self, side: str) -> Role:
+        """The role the ``side`` (left/right) hand takes."""
+        if side not in self.hand_roles:
+            raise UnknownNameError(f"side of type {self.id}", side, self.hand_roles)
+        return self.roles[self.hand_roles[side]]
+
+    def posture(self, hand: str, role: str | None = None) -> Posture:
+        """Stretch and contract posture of hand model ``hand`` (e.g. ``leap_right``) in ``role``.
+
+        ``role`` defaults to the single role of a single-hand type, or to the role the
+        hand's side takes in a bimanual one.
+        """
+        if role is None:
+            side = "left" if hand.endswith("_left") else "right"
+            chosen = self.role_for(side) if side in self.hand_roles else next(iter(self.roles.values()))
+        else:
+            if role not in self.roles:
+                raise UnknownNameError(f"role of type {self.id}", role, self.roles)
+            chosen = self.roles[role]
+        if hand not in chosen.postures:
+            raise UnknownNameError(f"hand with postures for type {self.id!r} role {chosen.name!r}", hand, chosen.postures)
+        return chosen.postures[hand]
+
+    def as_dict(self) -> dict[str, Any]:
+        """The JSON form of this type (what a type file holds)."""
+        roles: dict[str, Any] = {}
+        for name, role in self.roles.items():
+            entry: dict[str, Any] = {"finger_roles": dict(role.finger_roles)}
+            if role.objects:
+                entry["objects"] = [o.as_dict() for o in role.objects]
+            entry["postures"] = {
+                hand: {"stretch": dict(p.stretch), "contract": dict(p.contract)} for hand, p in role.postures.items()
+            }
+            roles[name] = entry
+        out: dict[str, Any] = {
+            "id": self.id,
+            "name": self.name,
+            "category": self.category,
+            "description": self.description,
+            "attributes": self.attributes.as_dict(),
+            "roles": roles,
+            "hand_roles": dict(self.hand_roles),
+        }
+        out.update(self.extra)
+        return out
+
+
+# --------------------------------------------------------------------------- parsing
+
+
+class _Reader:
+    """Field access that raises :class:`LibraryError` naming the file and field path."""
+
+    def __init__(self, source: str) -> None:
+        self.source = source
+
+    def fail(self, path: str, problem: str) -> LibraryError:
+        return LibraryError(self.source, path, problem)
+
+    def mapping(self, value: Any, path: str) -> Mapping[str, Any]:
+        if not isinstance(value, Mapping):
+            raise self.fail(path, f"expected an object, got {type(value).__name__}")
+        return value
+
+    def get(self, obj: Mapping[str, Any], key: str, path: str) -> Any:
+        if key not in obj:
+            raise self.fail(f"{path}{key}", "missing (required)")
+        return obj[key]
+
+    def text(self, obj: Mapping[str, Any], key: str, path: str = "") -> str:
+        value = self.get(obj, key, path)
+        if not isinstance(value, str) or not value.strip():
+            raise self.fail(f"{path}{key}", f"expected a non-empty string, got {value!r}")
+        return value.strip()
+
+    def texts(self, obj: Mapping[str, Any], key: str, path: str = "") -> tuple[str, ...]:
+        value = self.get(obj, key, path)
+        if not isinstance(value, list) or not value or not all(isinstance(v, str) and v.strip() for v in value):
+            raise self.fail(f"{path}{key}", f"expected a non-empty list of strings, got {value!r}")
+        return tuple(v.strip() for v in value)
+
+    def numbers(self, value: Any, path: str, length: int | None = None) -> tuple[float, ...]:
+        if not isinstance(value, list) or not all(isinstance(v, (int, float)) and np.isfinite(v) for v in value):
+            raise self.fail(path, f"expected a list of finite numbers, got {value!r}")
+        if length is not None and len(value) != length:
+            raise self.fail(path, f"expected {length} numbers, got {len(value)}")
+        return tuple(float(v) for v in value)
+
+    def choice(self, value: Any, path: str, valid: tuple[str, ...]) -> str:
+        if value not in valid:
+            raise self.fail(path, f"{value!r} is not one of {', '.join(valid)}")
+        return str(value)
+
+
+def _parse_joint_map(reader: _Reader, value: Any, path: str) -> dict[str, float]:
+    joints = reader.mapping(value, path)
+    if not joints:
+        raise reader.fail(path, "expected at least one joint angle")
+    out: dict[str, float] = {}
+    for joint, angle in joints.items():
+        if not isinstance(angle, (int, float)) or isinstance(angle, bool) or not np.isfinite(angle):
+            raise reader.fail(f"{path}.{joint}", f"expected an angle in radians, got {angle!r}")
+        out[str(joint)] = float(angle)
+    return out
+
+
+def _parse_object(reader: _Reader, value: Any, path: str) -> RepresentativeObject:
+    obj = reader.mapping(value, path)
+    shape = reader.choice(reader.get(obj, "shape", f"{path}."), f"{path}.shape", OBJECT_SHAPES)
+    size = reader.numbers(obj.get("size", []), f"{path}.size")
+    expected = {"sphere": 1, "cylinder": 2, "box": 3, "none": 0}[shape]
+    if len(size) != expected:
+        raise reader.fail(f"{path}.size", f"a {shape} needs {expected} numbers, got {len(size)}")
+    if any(s <= 0 for s in size):
+        raise reader.fail(f"{path}.size", f"sizes must be positive metres, got {list(size)}")
+    size_class = reader.choice(reader.get(obj, "size_class", f"{path}."), f"{path}.size_class", SIZE_CLASSES)
+    pos = reader.numbers(obj.get("pos", [0, 0, 0]), f"{path}.pos", 3)
+    quat = reader.numbers(obj.get("quat", [1, 0, 0, 0]), f"{path}.quat", 4)
+    if abs(np.linalg.norm(quat) - 1.0) > 1e-3:
+        raise reader.fail(f"{path}.quat", f"expected a unit quaternion (wxyz), got {list(quat)}")
+    fingers = obj.get("fingers", [])
+    if not isinstance(fingers, list):
+        raise reader.fail(f"{path}.fingers", f"expected a list of fingers, got {fingers!r}")
+    for finger in fingers:
+        reader.choice(finger, f"{path}.fingers", FINGERS)
+    return RepresentativeObject(
+        shape=shape, size=size, size_class=size_class, pos=pos, quat=quat, fingers=tuple(fingers)  # type: ignore[arg-type]
+    )
+
+
+def _parse_role(reader: _Reader, name: str, value: Any) -> Role:
+    path = f"roles.{name}"
+    raw = reader.mapping(value, path)
+    roles_raw = reader.mapping(raw.get("finger_roles", {}), f"{path}.finger_roles")
+    finger_roles: dict[str, str] = {}
+    for robot_finger, human in roles_raw.items():
+        reader.choice(robot_finger, f"{path}.finger_roles", FINGERS)
+        finger_roles[robot_finger] = reader.choice(human, f"{path}.finger_roles.{robot_finger}", (*FINGERS, FIXED))
+    postures_raw = reader.mapping(reader.get(raw, "postures", f"{path}."), f"{path}.postures")
+    if not postures_raw:
+        raise reader.fail(f"{path}.postures", "expected postures for at least one hand (e.g. leap_right)")
+    postures: dict[str, Posture] = {}
+    for hand, pair in postures_raw.items():
+        pair = reader.mapping(pair, f"{path}.postures.{hand}")
+        stretch = _parse_joint_map(reader, reader.get(pair, "stretch", f"{path}.postures.{hand}."), f"{path}.postures.{hand}.stretch")
+        contract = _parse_joint_map(reader, reader.get(pair, "contract", f"{path}.postures.{hand}."), f"{path}.postures.{hand}.contract")
+        if set(stretch) != set(contract):
+            differ = sorted(set(stretch) ^ set(contract))
+            raise reader.fail(f"{path}.postures.{hand}", f"stretch and contract name different joints: {differ}")
+        postures[str(hand)] = Posture(stretch=stretch, contract=contract)
+    objects_raw = raw.get("objects", [])
+    if not isinstance(objects_raw, list):
+        raise reader.fail(f"{path}.objects", f"expected a list of objects, got {type(objects_raw).__name__}")
+    objects = tuple(_parse_object(reader, o, f"{path}.objects[{i}]") for i, o in enumerate(objects_raw))
+    return Role(name=name, finger_roles=finger_roles, postures=postures, objects=objects)
+
+
+def parse_type(data: Any, source: str = "<memory>") -> ManipulationType:
+    """Build a :class:`ManipulationType` from its JSON form, checking every field.
+
+    Raises:
+        LibraryError: naming ``source``, the field and what would be valid.
+    """
+    reader = _Reader(source)
+    raw = reader.mapping(data, "<root>")
+    type_id = reader.text(raw, "id")
+    if not _ID_PATTERN.match(type_id):
+        raise reader.fail("id", f"{type_id!r} must be lower_snake_case (letters, digits, underscores)")
+    category = reader.choice(reader.get(raw, "category", ""), "category", CATEGORIES)
+    attrs_raw = reader.mapping(reader.get(raw, "attributes", ""), "attributes")
+    attributes = Attributes(
+        hand_posture=reader.text(attrs_raw, "hand_posture", "attributes."),
+        object_categories=reader.texts(attrs_raw, "object_categories", "attributes."),
+        contact_parts=reader.texts(attrs_raw, "contact_parts", "attributes."),
+        part_geometry=reader.texts(attrs_raw, "part_geometry", "attributes."),
+        grasp_direction=reader.text(attrs_raw, "grasp_direction", "attributes."),
+        purpose=reader.texts(attrs_raw, "purpose", "attributes."),
+    )
+    roles_raw = reader.mapping(reader.get(raw, "roles", ""), "roles")
+    roles = {str(name): _parse_role(reader, str(name), value) for name, value in roles_raw.items()}
+    if not roles:
+        raise reader.fail("roles", "expected at least one role")
+    hand_roles_raw = reader.mapping(raw.get("hand_roles", {}), "hand_roles")
+    hand_roles: dict[str, str] = {}
+    for side, role in hand_roles_raw.items():
+        reader.choice(side, "hand_roles", SIDES)
+        hand_roles[str(side)] = reader.choice(role, f"hand_roles.{side}", tuple(roles))
+    if is_bimanual(category):
+        if set(hand_roles) != set(SIDES):
+            raise reader.fail("hand_roles", "a bimanual type must give a role to both 'left' and 'right'")
+    else:
+        if len(roles) != 1:
+            raise reader.fail("roles", f"a single-hand type has exactly one role, got {sorted(roles)}")
+        only = next(iter(roles))
+        hand_roles = hand_roles or {"left": only, "right": only}
+    known = {"id", "name", "category", "description", "attributes", "roles", "hand_roles"}
+    return ManipulationType(
+        id=type_id,
+        name=reader.text(raw, "name"),
+        category=category,
+        description=reader.text(raw, "description"),
+        attributes=attributes,
+        roles=roles,
+        hand_roles=hand_roles,
+        source=source,
+        extra={k: v for k, v in raw.items() if k not in known},
+    )
