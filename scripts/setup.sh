@@ -5,7 +5,7 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 
 PYTHON=${PYTHON:-python3}
-APT_PACKAGES=(libegl1 libgl1 libgles2 libosmesa6 ffmpeg)
+APT_PACKAGES=(libegl1 libgl1 libgles2 libosmesa6 ffmpeg espeak-ng)
 
 need_apt=()
 for pkg in "${APT_PACKAGES[@]}"; do
@@ -25,7 +25,7 @@ fi
 .venv/bin/python -m pip install -q --upgrade pip
 # torch is pinned exactly: this version is the CPU wheel (a looser pin pulls a large CUDA build).
 .venv/bin/python -m pip install -q "torch==2.13.0"
-.venv/bin/python -m pip install -q -e ".[dev]"
+.venv/bin/python -m pip install -q -e ".[dev,voice-test]"
 
 # Robot models: an offline mirror beside the repository wins; otherwise mujoco-menagerie downloads.
 env_file=.venv/etc/typetele/robots.env

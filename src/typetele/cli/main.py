@@ -9,7 +9,9 @@ from __future__ import annotations
 import typer
 
 from typetele import __version__
-from typetele.cli import bench, library
+from typetele.cli import bench, library, sim_cmds
+from typetele.cli.mapping_cmds import calibrate, map_hands
+from typetele.cli.retrieval_cmds import retrieve
 
 app = typer.Typer(
     name="typetele",
@@ -19,6 +21,10 @@ app = typer.Typer(
 )
 app.add_typer(library.app, name="library", help="Browse, check and draw the manipulation type library.")
 app.add_typer(bench.app, name="bench", help="Benchmarks that print measured numbers.")
+app.add_typer(sim_cmds.app, name="sim", help="The simulated bimanual robot and the paper's nine tasks.")
+app.command("calibrate")(calibrate)
+app.command("map")(map_hands)
+app.command("retrieve")(retrieve)
 
 
 def _version(value: bool) -> None:

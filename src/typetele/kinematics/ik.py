@@ -112,8 +112,9 @@ class FingertipIK:
         configuration = self._configuration
         configuration.update(q_start)
         position_error = orientation_error = np.inf
-        iteration = 0
-        for iteration in range(1, self.max_iterations + 1):
+        iterations = 0
+        while iterations < self.max_iterations:
+            iterations += 1
             velocity = mink.solve_ik(
                 configuration, tasks, self.step, solver="daqp", damping=self.damping, limits=self._limits
             )
@@ -127,7 +128,7 @@ class FingertipIK:
             converged=bool(self._reached(position_error, orientation_error)),
             residual=float(position_error),
             orientation_residual=float(orientation_error),
-            iterations=iteration,
+            iterations=iterations,
         )
 
     def _reached(self, position_error: float, orientation_error: float) -> bool:

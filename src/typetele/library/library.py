@@ -69,9 +69,7 @@ class TypeLibrary:
 
     # ------------------------------------------------------------------ loading
     @classmethod
-    def load(
-        cls, user_dirs: Sequence[Path | str] | None = None, *, include_builtin: bool = True
-    ) -> TypeLibrary:
+    def load(cls, user_dirs: Sequence[Path | str] | None = None, *, include_builtin: bool = True) -> TypeLibrary:
         """Built-in types, then each user directory in turn (later ids override earlier ones).
 
         ``user_dirs`` defaults to the ``TYPETELE_LIBRARY`` environment variable.
@@ -148,9 +146,7 @@ class TypeLibrary:
 LIMIT_SLACK = 1e-6  # rad
 
 
-def check_posture_limits(
-    kind: ManipulationType, hand: str, joint_names: Sequence[str], limits: FloatArray
-) -> None:
+def check_posture_limits(kind: ManipulationType, hand: str, joint_names: Sequence[str], limits: FloatArray) -> None:
     """Raise :class:`LibraryError` if a posture of ``kind`` for ``hand`` names an unknown
     joint, misses one, or leaves a joint's limits."""
     index = {name: i for i, name in enumerate(joint_names)}

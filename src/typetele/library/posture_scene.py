@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -20,9 +21,7 @@ def mirrored_object(obj: RepresentativeObject) -> RepresentativeObject:
     """The same object for the other hand: reflected across the palm's x-z plane."""
     x, y, z = obj.pos
     w, qx, qy, qz = obj.quat
-    return RepresentativeObject(
-        shape=obj.shape, size=obj.size, size_class=obj.size_class, pos=(x, -y, z), quat=(w, -qx, qy, -qz)
-    )
+    return dataclasses.replace(obj, pos=(x, -y, z), quat=(w, -qx, qy, -qz))
 
 
 def object_for_hand(obj: RepresentativeObject, hand: HandModel) -> RepresentativeObject:
@@ -74,32 +73,43 @@ class PostureScene:
             found.append((b1, b2, -dist))
         return found
 
-    def object_penetration(self, q: FloatArray, bodies: set[int] | None = None) -> float:
+    def object_penetration(
+        self, q: FloatArray, bodies: set[int] | None = None, objects: Sequence[int] | None = None
+    ) -> float:
         """Deepest penetration (m, >= 0) of hand geoms into the objects at ``q``.
 
         Args:
             bodies: restrict to hand geoms on these body ids (default: all).
+            objects: restrict to these object indices (default: all).
         """
         self.pose(q)
-        objects = set(self.object_geoms)
+        every = set(self.object_geoms)
+        objects = {self.object_geoms[i] for i in objects} if objects is not None else every
         depth = 0.0
         for g1, g2, dist in self._contacts():
-            if (g1 in objects) == (g2 in objects):
+            if (g1 in every) == (g2 in every) or not ({g1, g2} & objects):
                 continue
-            hand_geom = g2 if g1 in objects else g1
+            hand_geom = g2 if g1 in every else g1
             if bodies is not None and int(self.model.geom_bodyid[hand_geom]) not in bodies:
                 continue
             depth = max(depth, -dist)
         return depth
 
-    def distance_to_objects(self, q: FloatArray, body_ids: set[int], cutoff: float = 0.05) -> float:
-        """Smallest signed distance (m) from geoms of ``body_ids`` to any object at ``q``."""
+    def distance_to_objects(
+        self, q: FloatArray, body_ids: set[int], cutoff: float = 0.05, objects: Sequence[int] | None = None
+    ) -> float:
+        """Smallest signed distance (m) from geoms of ``body_ids`` to the objects at ``q``.
+
+        Args:
+            objects: restrict to these object indices (default: all).
+        """
         self.pose(q)
         best = cutoff
+        targets = [self.object_geoms[i] for i in objects] if objects is not None else self.object_geoms
         for g in range(self.model.ngeom):
             if int(self.model.geom_bodyid[g]) not in body_ids or self.model.geom_contype[g] == 0:
                 continue
-            for o in self.object_geoms:
+            for o in targets:
                 best = min(best, mujoco.mj_geomDistance(self.model, self.data, g, o, cutoff, None))
         return best
 
@@ -154,6 +164,9 @@ def _add_render_dressing(spec: mujoco.MjSpec) -> None:
     sky.rgb1 = [0.98, 0.98, 1.0]
     sky.rgb2 = [0.82, 0.86, 0.92]
     sky.width = sky.height = 256
+    for geom in spec.geoms:
+        if geom.type == mujoco.mjtGeom.mjGEOM_BOX and not geom.name.startswith("design_object"):
+            geom.group = 3  # collision boxes: hidden, the visual meshes show the hand
     for material in spec.materials:
         if material.name == "black":
             material.rgba = [0.28, 0.30, 0.34, 1]

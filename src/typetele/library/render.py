@@ -27,7 +27,7 @@ class View:
 
 # Views that show the palm side with the fingers pointing up in the picture.
 VIEWS: dict[str, View] = {
-    "leap": View(azimuth=200.0, elevation=-38.0, distance=0.36, lookat=(0.04, -0.02, -0.06)),
+    "leap": View(azimuth=160.0, elevation=50.0, distance=0.36, lookat=(0.04, -0.01, -0.05)),
     "allegro": View(azimuth=160.0, elevation=-10.0, distance=0.42, lookat=(0.0, 0.0, 0.06)),
     "shadow": View(azimuth=90.0, elevation=-10.0, distance=0.45, lookat=(0.0, -0.02, 0.1)),
     "inspire": View(azimuth=180.0, elevation=-10.0, distance=0.42, lookat=(0.0, 0.0, 0.1)),
@@ -78,7 +78,7 @@ def render_postures(
     return images
 
 
-def _font(size: int):  # noqa: ANN202 - PIL font type differs by build
+def _font(size: int):
     from PIL import ImageFont
 
     try:
@@ -87,7 +87,7 @@ def _font(size: int):  # noqa: ANN202 - PIL font type differs by build
         return ImageFont.load_default()
 
 
-def type_sheet(kind: ManipulationType, hand_name: str, library_vectors, role: str | None = None):  # noqa: ANN001, ANN201
+def type_sheet(kind: ManipulationType, hand_name: str, library_vectors, role: str | None = None):
     """PIL image: stretch and contract side by side with a title."""
     from PIL import Image, ImageDraw
 
@@ -98,7 +98,36 @@ def type_sheet(kind: ManipulationType, hand_name: str, library_vectors, role: st
     sheet.paste(Image.fromarray(stretch), (0, 56))
     sheet.paste(Image.fromarray(contract), (w, 56))
     draw = ImageDraw.Draw(sheet)
-    draw.text((10, 6), f"{kind.name}  ({kind.id}, {hand_name}{', ' + role if role else ''})", fill="black", font=_font(18))
+    draw.text(
+        (10, 6), f"{kind.name}  ({kind.id}, {hand_name}{', ' + role if role else ''})", fill="black", font=_font(18)
+    )
     draw.text((10, 32), "stretch", fill=(90, 90, 90), font=_font(15))
     draw.text((w + 10, 32), "contract", fill=(90, 90, 90), font=_font(15))
+    return sheet
+
+
+def contact_sheet(kinds, hand_name: str, library_vectors, *, columns: int = 5, tile: int = 220, progress=None):
+    """PIL image: every type as a labelled tile (stretch | contract), grouped by category order."""
+    from PIL import Image, ImageDraw
+
+    from typetele.library.taxonomy import CATEGORY_TITLES
+
+    kinds = list(kinds)
+    rows = (len(kinds) + columns - 1) // columns
+    label = 44
+    cell_w, cell_h = 2 * tile, tile + label
+    sheet = Image.new("RGB", (columns * cell_w, rows * cell_h), "white")
+    draw = ImageDraw.Draw(sheet)
+    iterator = progress(kinds) if progress else kinds
+    for i, kind in enumerate(iterator):
+        vectors = library_vectors(kind.id, hand_name)
+        images = render_postures(hand_name, [vectors.stretch, vectors.contract], kind, width=tile, height=tile)
+        x, y = (i % columns) * cell_w, (i // columns) * cell_h
+        for k, image in enumerate(images):
+            sheet.paste(Image.fromarray(image), (x + k * tile, y + label))
+        draw.rectangle([x, y, x + cell_w - 1, y + cell_h - 1], outline=(200, 200, 200))
+        draw.text((x + 6, y + 4), kind.name, fill="black", font=_font(15))
+        draw.text(
+            (x + 6, y + 24), f"{CATEGORY_TITLES[kind.category]} | {kind.id}", fill=(110, 110, 110), font=_font(11)
+        )
     return sheet

@@ -169,7 +169,9 @@ class ManipulationType:
                 raise UnknownNameError(f"role of type {self.id}", role, self.roles)
             chosen = self.roles[role]
         if hand not in chosen.postures:
-            raise UnknownNameError(f"hand with postures for type {self.id!r} role {chosen.name!r}", hand, chosen.postures)
+            raise UnknownNameError(
+                f"hand with postures for type {self.id!r} role {chosen.name!r}", hand, chosen.postures
+            )
         return chosen.postures[hand]
 
     def as_dict(self) -> dict[str, Any]:
@@ -275,7 +277,12 @@ def _parse_object(reader: _Reader, value: Any, path: str) -> RepresentativeObjec
     for finger in fingers:
         reader.choice(finger, f"{path}.fingers", FINGERS)
     return RepresentativeObject(
-        shape=shape, size=size, size_class=size_class, pos=pos, quat=quat, fingers=tuple(fingers)  # type: ignore[arg-type]
+        shape=shape,
+        size=size,
+        size_class=size_class,
+        pos=pos,
+        quat=quat,
+        fingers=tuple(fingers),  # type: ignore[arg-type]
     )
 
 
@@ -293,8 +300,12 @@ def _parse_role(reader: _Reader, name: str, value: Any) -> Role:
     postures: dict[str, Posture] = {}
     for hand, pair in postures_raw.items():
         pair = reader.mapping(pair, f"{path}.postures.{hand}")
-        stretch = _parse_joint_map(reader, reader.get(pair, "stretch", f"{path}.postures.{hand}."), f"{path}.postures.{hand}.stretch")
-        contract = _parse_joint_map(reader, reader.get(pair, "contract", f"{path}.postures.{hand}."), f"{path}.postures.{hand}.contract")
+        stretch = _parse_joint_map(
+            reader, reader.get(pair, "stretch", f"{path}.postures.{hand}."), f"{path}.postures.{hand}.stretch"
+        )
+        contract = _parse_joint_map(
+            reader, reader.get(pair, "contract", f"{path}.postures.{hand}."), f"{path}.postures.{hand}.contract"
+        )
         if set(stretch) != set(contract):
             differ = sorted(set(stretch) ^ set(contract))
             raise reader.fail(f"{path}.postures.{hand}", f"stretch and contract name different joints: {differ}")

@@ -8,9 +8,7 @@ from __future__ import annotations
 
 from typing import Literal
 
-Category = Literal[
-    "robot_exclusive_grasp", "general_grasp", "non_grasp", "bimanual_symmetric", "bimanual_asymmetric"
-]
+Category = Literal["robot_exclusive_grasp", "general_grasp", "non_grasp", "bimanual_symmetric", "bimanual_asymmetric"]
 CATEGORIES: tuple[Category, ...] = (
     "robot_exclusive_grasp",
     "general_grasp",

@@ -43,7 +43,7 @@ def load_arm() -> ArmModel:
     """Compiled :class:`ArmModel` of the Kinova Gen3 (cached per process)."""
     model = build_arm_spec().compile()
     names = tuple(model.joint(j).name for j in range(model.njnt))
-    limits = np.where(
-        model.jnt_limited[:, None].astype(bool), model.jnt_range, np.array([-np.inf, np.inf])
-    ).astype(np.float64)
+    limits = np.where(model.jnt_limited[:, None].astype(bool), model.jnt_range, np.array([-np.inf, np.inf])).astype(
+        np.float64
+    )
     return ArmModel(name=ARM_NAME, model=model, joint_names=names, joint_limits=limits)

@@ -65,9 +65,7 @@ def menagerie_file(robot: str, filename: str) -> Path:
 
             path = mujoco_menagerie.get(robot).path(progress=None) / filename
         except Exception as exc:  # download refused, no network, unknown name
-            raise ModelFileError(
-                f"could not obtain menagerie model {robot!r} ({filename}): {exc}. {_hint()}"
-            ) from exc
+            raise ModelFileError(f"could not obtain menagerie model {robot!r} ({filename}): {exc}. {_hint()}") from exc
     if not path.is_file():
         raise ModelFileError(f"robot model file not found: {path}. {_hint()}")
     return path
@@ -86,9 +84,7 @@ def asset_file(*parts: str) -> Path:
     """Path of a file under ``TYPETELE_ROBOT_ASSETS`` (e.g. ``dex-urdf/leap_hand/x.urdf``)."""
     root = setting(ENV_ASSETS)
     if not root:
-        raise ModelFileError(
-            f"{ENV_ASSETS} is not set; looked for {'/'.join(parts)}. {_hint()}"
-        )
+        raise ModelFileError(f"{ENV_ASSETS} is not set; looked for {'/'.join(parts)}. {_hint()}")
     path = Path(root).joinpath(*parts)
     if not path.is_file():
         raise ModelFileError(f"robot model file not found: {path}. {_hint()}")

@@ -339,7 +339,15 @@ def _repose_root(spec: mujoco.MjSpec, palm_body: str) -> None:
 
 
 def build_hand_spec(name: str) -> mujoco.MjSpec:
-    """Uncompiled model of hand ``name``: palm at the origin, ``tip_<finger>`` sites added."""
+    """Uncompiled model of hand ``name``: palm at the origin, ``tip_<finger>`` sites added.
+
+    Returns a fresh copy each call; the parsed and re-posed original is cached.
+    """
+    return _prepared_hand_spec(name).copy()
+
+
+@functools.cache
+def _prepared_hand_spec(name: str) -> mujoco.MjSpec:
     hand = hand_spec(name)
     spec = hand.build()
     _repose_root(spec, hand.palm_body)
@@ -364,8 +372,7 @@ def build_hand_spec(name: str) -> mujoco.MjSpec:
 def load_hand(name: str) -> HandModel:
     """Compiled :class:`HandModel` of hand ``name`` (cached per process)."""
     hand = hand_spec(name)
-    spec = build_hand_spec(name)
-    model = spec.compile()
+    model = _prepared_hand_spec(name).copy().compile()
     joint_ids = [j for j in range(model.njnt) if model.jnt_type[j] == mujoco.mjtJoint.mjJNT_HINGE]
     joint_names = tuple(model.joint(j).name for j in joint_ids)
     limits = model.jnt_range[joint_ids].astype(np.float64)

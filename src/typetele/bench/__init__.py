@@ -1,0 +1,1 @@
+"""Benchmarks behind ``typetele bench ...``; each returns measured numbers."""

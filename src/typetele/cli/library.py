@@ -1,0 +1,173 @@
+"""``typetele library ...``: list, show, validate, render and gallery of the type library."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import typer
+
+from typetele.cli.common import console, print_json, wrap_errors
+
+app = typer.Typer(no_args_is_help=True)
+
+
+def _load(user_dir: list[Path] | None):
+    from typetele.library import TypeLibrary
+
+    return TypeLibrary.load(user_dir or None)
+
+
+USER_DIR = typer.Option(None, "--user-dir", help="Extra type directory (repeatable); default: $TYPETELE_LIBRARY.")
+
+
+@app.command("list")
+@wrap_errors
+def list_types(
+    json_output: bool = typer.Option(False, "--json", help="Print the library as JSON."),
+    user_dir: list[Path] = USER_DIR,
+) -> None:
+    """Every type: id, name, category and the hands it has postures for."""
+    library = _load(user_dir)
+    if json_output:
+        print_json(
+            {
+                "version": library.version,
+                "types": [
+                    {
+                        "id": t.id,
+                        "name": t.name,
+                        "category": t.category,
+                        "attributes": t.attributes.as_dict(),
+                        "hands": list(t.hands),
+                    }
+                    for t in library
+                ],
+            }
+        )
+        return
+    from rich.table import Table
+
+    from typetele.library.taxonomy import CATEGORY_TITLES
+
+    table = Table(title=f"TypeTele type library ({len(library)} types)")
+    for column in ("id", "name", "category", "hands"):
+        table.add_column(column)
+    for t in library:
+        table.add_row(t.id, t.name, CATEGORY_TITLES[t.category], ", ".join(t.hands))
+    console.print(table)
+
+
+@app.command("show")
+@wrap_errors
+def show(
+    type_id: str = typer.Argument(..., help="Type id, e.g. tip_pinch."),
+    hand: str | None = typer.Option(None, "--hand", help="Only this hand's postures, e.g. leap_right."),
+    json_output: bool = typer.Option(False, "--json", help="Print the type as JSON."),
+    user_dir: list[Path] = USER_DIR,
+) -> None:
+    """One type in full: attributes, roles, finger roles and postures."""
+    library = _load(user_dir)
+    kind = library.get(type_id)
+    data = kind.as_dict()
+    if hand is not None:
+        for role in kind.roles.values():
+            kind.posture(hand, role.name)  # unknown hand -> clear error
+        for role in data["roles"].values():
+            role["postures"] = {hand: role["postures"][hand]}
+    if json_output:
+        print_json(data)
+        return
+    from rich.table import Table
+
+    from typetele.library.taxonomy import TAXONOMY_PATH
+
+    console.print(f"[bold]{kind.name}[/] ({kind.id}) - {' > '.join(TAXONOMY_PATH[kind.category])}")
+    console.print(kind.description)
+    for key, value in kind.attributes.as_dict().items():
+        console.print(f"  [cyan]{key}[/]: {value if isinstance(value, str) else ', '.join(value)}")
+    console.print(f"  [cyan]hand roles[/]: {dict(kind.hand_roles)}")
+    for role_name, role in data["roles"].items():
+        console.print(
+            f"[bold]role {role_name}[/]: finger roles {role['finger_roles'] or 'each finger follows its own'}"
+        )
+        for hand_name, pair in role["postures"].items():
+            table = Table(title=f"{hand_name}", show_edge=False)
+            table.add_column("joint")
+            table.add_column("stretch (rad)", justify="right")
+            table.add_column("contract (rad)", justify="right")
+            for joint in pair["stretch"]:
+                table.add_row(joint, f"{pair['stretch'][joint]:+.3f}", f"{pair['contract'][joint]:+.3f}")
+            console.print(table)
+
+
+@app.command("validate")
+@wrap_errors
+def validate(
+    path: Path | None = typer.Argument(None, help="A type file or a directory of them (default: the whole library)."),
+) -> None:
+    """Check type files: schema, joint names and joint limits on each hand model."""
+    from typetele.library import TypeLibrary, load_type_file
+
+    if path is None:
+        library = TypeLibrary.load()
+    elif path.is_dir():
+        library = TypeLibrary.load([path], include_builtin=False)
+    else:
+        library = TypeLibrary([load_type_file(path)])
+    hands = library.validate_models()
+    console.print(f"[green]ok[/]: {len(library)} types valid on {', '.join(hands)}")
+
+
+@app.command("render")
+@wrap_errors
+def render(
+    type_id: str = typer.Argument(..., help="Type id."),
+    hand: str = typer.Option("leap_right", "--hand", help="Hand model."),
+    out: Path = typer.Option(..., "--out", help="PNG file to write."),
+    role: str | None = typer.Option(None, "--role", help="Role of a bimanual type (default: the hand's own)."),
+    user_dir: list[Path] = USER_DIR,
+) -> None:
+    """Stretch and contract of one type side by side, as a PNG."""
+    from typetele.library.render import type_sheet
+
+    library = _load(user_dir)
+    sheet = type_sheet(library.get(type_id), hand, library.vectors, role)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    sheet.save(out)
+    console.print(f"wrote {out}")
+
+
+@app.command("gallery")
+@wrap_errors
+def gallery(
+    hand: str = typer.Option("leap_right", "--hand", help="Hand model."),
+    out: Path = typer.Option(..., "--out", help="PNG file to write."),
+    columns: int = typer.Option(5, help="Types per row."),
+    user_dir: list[Path] = USER_DIR,
+) -> None:
+    """One labelled contact sheet of every type (stretch | contract) for one hand."""
+    from rich.progress import track
+
+    from typetele.library.render import contact_sheet
+
+    library = _load(user_dir)
+    from typetele.library.taxonomy import CATEGORIES
+
+    kinds = sorted((t for t in library if hand in t.hands), key=lambda t: CATEGORIES.index(t.category))
+    sheet = contact_sheet(kinds, hand, library.vectors, columns=columns, progress=lambda it: track(it, "rendering"))
+    out.parent.mkdir(parents=True, exist_ok=True)
+    sheet.save(out)
+    console.print(f"wrote {out} ({len(kinds)} types)")
+
+
+@app.command("design")
+@wrap_errors
+def design(
+    type_ids: list[str] = typer.Argument(None, help="Built-in type ids (default: all with a LEAP recipe)."),
+) -> None:
+    """Re-design built-in postures on the LEAP model and rewrite their type files (for maintainers)."""
+    from typetele.library.authoring import redesign
+    from typetele.library.recipes_leap import RECIPES
+
+    for type_id in type_ids or list(RECIPES):
+        redesign(type_id, log=console.print)

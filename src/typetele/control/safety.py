@@ -1,0 +1,91 @@
+"""Safety pieces shared by the controllers: a workspace box, an input watchdog and an emergency stop."""
+
+from __future__ import annotations
+
+import threading
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+import numpy.typing as npt
+
+from typetele.errors import TypeteleError
+
+FloatArray = npt.NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class WorkspaceBox:
+    """An axis-aligned box (in the controller's frame) that wrist targets are clamped into, m."""
+
+    lower: FloatArray
+    upper: FloatArray
+
+    def __post_init__(self) -> None:
+        lower = np.asarray(self.lower, dtype=np.float64).reshape(3)
+        upper = np.asarray(self.upper, dtype=np.float64).reshape(3)
+        if np.any(lower >= upper):
+            raise TypeteleError(f"workspace box needs lower < upper on every axis, got {lower} and {upper}")
+        object.__setattr__(self, "lower", lower)
+        object.__setattr__(self, "upper", upper)
+
+    def clamp(self, position: FloatArray) -> FloatArray:
+        """The nearest point of the box to ``position`` (3,) m."""
+        return np.clip(position, self.lower, self.upper)
+
+    def contains(self, position: FloatArray) -> bool:
+        return bool(np.all(position >= self.lower) and np.all(position <= self.upper))
+
+
+class Watchdog:
+    """Says whether the input feeding a controller has gone stale.
+
+    Args:
+        timeout: input older than this is stale, s (default 0.2).
+        clock: monotonic time source, s.
+    """
+
+    def __init__(self, timeout: float = 0.2, clock: Callable[[], float] = time.monotonic) -> None:
+        if timeout <= 0:
+            raise TypeteleError(f"watchdog timeout must be > 0 s, got {timeout}")
+        self.timeout = timeout
+        self.clock = clock
+        self._last: float | None = None
+        self._lock = threading.Lock()
+
+    def feed(self, stamp: float | None = None) -> None:
+        """Record fresh input (at ``stamp``, default now)."""
+        with self._lock:
+            self._last = self.clock() if stamp is None else stamp
+
+    def age(self, now: float | None = None) -> float:
+        """Seconds since the last input (inf before any)."""
+        with self._lock:
+            last = self._last
+        if last is None:
+            return float("inf")
+        return (self.clock() if now is None else now) - last
+
+    def stale(self, now: float | None = None) -> bool:
+        return self.age(now) > self.timeout
+
+
+class EmergencyStop:
+    """A latched stop shared by every controller; it stays engaged until ``release()``."""
+
+    def __init__(self) -> None:
+        self._event = threading.Event()
+        self.reason = ""
+
+    def engage(self, reason: str = "emergency stop") -> None:
+        self.reason = reason
+        self._event.set()
+
+    def release(self) -> None:
+        self.reason = ""
+        self._event.clear()
+
+    @property
+    def engaged(self) -> bool:
+        return self._event.is_set()

@@ -1,0 +1,187 @@
+"""Recording and replaying hand-input streams (JSON Lines).
+
+A stream file starts with a header line, then one line per sample::
+
+    {"format": "typetele.hand_stream", "version": 1, "fingers": ["thumb", ...]}
+    {"t": 0.01, "left": [[x, y, z] x 5] | null, "right": [[x, y, z] x 5] | null}
+
+Positions are metres in each hand's wrist frame; ``t`` is seconds on the
+recording clock.
+"""
+
+from __future__ import annotations
+
+import bisect
+import json
+import time
+from collections.abc import Callable, Iterable, Iterator
+from pathlib import Path
+from typing import IO, Any
+
+import numpy as np
+
+from typetele.devices.errors import StreamFileError
+from typetele.devices.hand_input import N_FINGERS, HandFrame, InputStatus
+from typetele.robots.fingers import FINGERS, SIDES
+
+STREAM_FORMAT = "typetele.hand_stream"
+STREAM_VERSION = 1
+
+
+def _header() -> dict[str, Any]:
+    return {"format": STREAM_FORMAT, "version": STREAM_VERSION, "fingers": list(FINGERS)}
+
+
+def _line(frame: HandFrame) -> str:
+    entry: dict[str, Any] = {"t": frame.timestamp}
+    for i, side in enumerate(SIDES):
+        entry[side] = np.round(frame.tips[i], 7).tolist() if frame.valid[i] else None
+    return json.dumps(entry)
+
+
+class StreamWriter:
+    """Appends :class:`HandFrame` samples to a stream file (flushes every line)."""
+
+    def __init__(self, path: Path | str) -> None:
+        self.path = Path(path)
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        self._file: IO[str] | None = self.path.open("w", encoding="utf-8")
+        self._file.write(json.dumps(_header()) + "\n")
+
+    def write(self, frame: HandFrame) -> None:
+        if self._file is None:
+            raise StreamFileError(str(self.path), None, "writer already closed")
+        self._file.write(_line(frame) + "\n")
+        self._file.flush()
+
+    def close(self) -> None:
+        if self._file is not None:
+            self._file.close()
+            self._file = None
+
+    def __enter__(self) -> StreamWriter:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+
+def write_stream(path: Path | str, frames: Iterable[HandFrame]) -> Path:
+    """Write ``frames`` to a new stream file; returns its path."""
+    with StreamWriter(path) as writer:
+        for frame in frames:
+            writer.write(frame)
+    return Path(path)
+
+
+def _hand(value: Any, source: str, line: int, side: str) -> np.ndarray | None:
+    if value is None:
+        return None
+    arr = np.asarray(value, dtype=np.float64) if isinstance(value, list) else None
+    if arr is None or arr.shape != (N_FINGERS, 3) or not np.all(np.isfinite(arr)):
+        raise StreamFileError(source, line, f"{side!r} must be null or 5 finite [x, y, z] rows (m)")
+    return arr
+
+
+def read_stream(path: Path | str) -> list[HandFrame]:
+    """All samples of a stream file.
+
+    Raises:
+        StreamFileError: naming the file, the line and what is wrong.
+    """
+    source = str(path)
+    try:
+        lines = Path(path).read_text(encoding="utf-8").splitlines()
+    except OSError as exc:
+        raise StreamFileError(source, None, f"cannot be read: {exc}") from exc
+    if not lines:
+        raise StreamFileError(source, None, "empty file; expected a hand stream header line")
+    try:
+        header = json.loads(lines[0])
+    except json.JSONDecodeError:
+        header = None
+    if not isinstance(header, dict) or header.get("format") != STREAM_FORMAT:
+        raise StreamFileError(source, 1, f"not a hand stream: the first line must be {json.dumps(_header())}")
+    if header.get("version") != STREAM_VERSION:
+        raise StreamFileError(
+            source, 1, f"stream version {header.get('version')!r}; this reader knows {STREAM_VERSION}"
+        )
+    frames: list[HandFrame] = []
+    for number, text in enumerate(lines[1:], start=2):
+        if not text.strip():
+            continue
+        try:
+            entry = json.loads(text)
+        except json.JSONDecodeError as exc:
+            raise StreamFileError(source, number, f"not JSON: {exc.msg}") from None
+        if not isinstance(entry, dict) or not isinstance(entry.get("t"), (int, float)):
+            raise StreamFileError(source, number, "each sample needs a numeric 't' (s)")
+        left = _hand(entry.get("left"), source, number, "left")
+        right = _hand(entry.get("right"), source, number, "right")
+        frames.append(HandFrame.from_hands(float(entry["t"]), left=left, right=right))
+    if not frames:
+        raise StreamFileError(source, None, "the stream has a header but no samples")
+    return frames
+
+
+class ReplayInput:
+    """A :class:`HandInput` that plays a recorded stream back in real time.
+
+    Timestamps are shifted so the first sample plays at ``start()``; with ``loop`` the
+    stream repeats, otherwise the last sample stays and turns stale after
+    ``stale_after_s``.
+    """
+
+    def __init__(
+        self,
+        frames: list[HandFrame] | Path | str,
+        *,
+        loop: bool = False,
+        speed: float = 1.0,
+        stale_after_s: float = 0.25,
+        clock: Callable[[], float] = time.monotonic,
+    ) -> None:
+        self.frames = read_stream(frames) if isinstance(frames, (str, Path)) else list(frames)
+        if not self.frames:
+            raise StreamFileError("<frames>", None, "nothing to replay")
+        self.loop, self.speed, self.stale_after_s = loop, speed, stale_after_s
+        self._clock = clock
+        t0 = self.frames[0].timestamp
+        self._times = [f.timestamp - t0 for f in self.frames]
+        self._duration = self._times[-1]
+        self._start: float | None = None
+        self._delivered = 0
+
+    @property
+    def duration_s(self) -> float:
+        return self._duration
+
+    def start(self) -> None:
+        self._start = self._clock()
+
+    def stop(self) -> None:
+        self._start = None
+
+    def _elapsed(self) -> float:
+        assert self._start is not None
+        elapsed = (self._clock() - self._start) * self.speed
+        if self.loop and self._duration > 0:
+            elapsed %= self._duration
+        return elapsed
+
+    def latest(self) -> HandFrame | None:
+        if self._start is None:
+            return None
+        i = max(bisect.bisect_right(self._times, self._elapsed()) - 1, 0)
+        self._delivered += 1
+        src = self.frames[i]
+        return HandFrame(tips=src.tips, valid=src.valid, timestamp=self._start + self._times[i] / self.speed)
+
+    def status(self) -> InputStatus:
+        if self._start is None:
+            return InputStatus(frames=self._delivered, dropped=0, age_s=None, stale=True)
+        over = 0.0 if self.loop else max(self._elapsed() - self._duration, 0.0) / self.speed
+        return InputStatus(frames=self._delivered, dropped=0, age_s=over, stale=over > self.stale_after_s)
+
+    def __iter__(self) -> Iterator[HandFrame]:
+        return iter(self.frames)

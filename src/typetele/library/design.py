@@ -1,0 +1,284 @@
+"""Design postures on the hand model: close each finger on a representative object.
+
+A :class:`RoleRecipe` gives a stretch posture, a closure posture (joint angles, or
+fingertip targets solved by IK from the stretch posture) and the objects a type is
+meant for. :func:`design_role` moves each moving finger from stretch towards closure
+and stops it where it first touches an object (bisection on MuJoCo contacts), then
+presses a little further (``squeeze``) so that a PD controller holds the object with
+some force. Fingers with no object in their way close fully. The result is the
+type's contract posture. Fingers marked ``"fixed"`` keep their stretch angles.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+import numpy.typing as npt
+
+from typetele.errors import TypeteleError
+from typetele.kinematics import FingertipFK, FingertipIK
+from typetele.library.posture_scene import PostureScene, build_posture_scene, object_for_hand
+from typetele.library.schema import FIXED, RepresentativeObject
+from typetele.robots.hands import HandModel, load_hand
+
+FloatArray = npt.NDArray[np.float64]
+CONTACT_DEPTH = 5e-4  # m of penetration that counts as touching
+
+
+@dataclass(frozen=True, kw_only=True)
+class ObjectRecipe:
+    """A design object. ``pos`` is explicit (right palm frame, m), or ``None`` to centre
+    the object between the closure fingertips of ``fingers``."""
+
+    shape: str
+    size: tuple[float, ...]
+    size_class: str
+    fingers: tuple[str, ...] = ()
+    pos: tuple[float, float, float] | None = None
+    quat: tuple[float, float, float, float] = (1.0, 0.0, 0.0, 0.0)
+    offset: tuple[float, float, float] = (0.0, 0.0, 0.0)
+
+
+@dataclass(frozen=True, kw_only=True)
+class RoleRecipe:
+    """How to design one role's postures.
+
+    Attributes:
+        stretch: joint -> rad of the open posture (unlisted joints: 0).
+        closure: joint -> rad of the fully closed posture (unlisted: the stretch value).
+        closure_tips: finger -> palm-frame point (m) the fingertip reaches at full closure,
+            solved by IK from the stretch posture; overrides ``closure`` for that finger.
+        objects: design objects.
+        reach: finger -> index of an object the finger reaches for, or (index, offset m):
+            its closure is solved by IK towards the object's centre plus the offset, so the
+            finger closes onto the object.
+        finger_roles: robot finger -> human finger or ``"fixed"``.
+        squeeze: rad the stopped joints of a finger press past first contact.
+        order: the order fingers close in (default: long fingers, then the thumb).
+    """
+
+    stretch: Mapping[str, float] = field(default_factory=dict)
+    closure: Mapping[str, float] = field(default_factory=dict)
+    closure_tips: Mapping[str, tuple[float, float, float]] = field(default_factory=dict)
+    objects: Sequence[ObjectRecipe] = ()
+    reach: Mapping[str, int | tuple[int, tuple[float, float, float]]] = field(default_factory=dict)
+    finger_roles: Mapping[str, str] = field(default_factory=dict)
+    squeeze: float = 0.05
+    order: tuple[str, ...] = ()
+
+
+@dataclass(frozen=True)
+class DesignResult:
+    """Designed postures of one role on one hand.
+
+    Attributes:
+        stretch, contract: (n_joints,) rad.
+        objects: the placed objects (right palm frame, as stored in the type file).
+        contact_fraction: finger -> fraction of the way to closure its last moving joint travelled.
+    """
+
+    stretch: FloatArray
+    contract: FloatArray
+    objects: tuple[RepresentativeObject, ...]
+    contact_fraction: dict[str, float]
+
+
+def _vector(hand: HandModel, joints: Mapping[str, float], base: FloatArray) -> FloatArray:
+    q = base.copy()
+    for joint, value in joints.items():
+        q[hand.joint_index(joint)] = value
+    return hand.clip(q)
+
+
+def _closure(hand: HandModel, recipe: RoleRecipe, stretch: FloatArray) -> FloatArray:
+    closure = _vector(hand, recipe.closure, stretch)
+    if recipe.closure_tips:
+        fingers = tuple(recipe.closure_tips)
+        mirror = np.array([1.0, -1.0, 1.0]) if hand.spec.side == "left" else np.ones(3)
+        targets = np.array([recipe.closure_tips[f] for f in fingers]) * mirror
+        result = FingertipIK(hand, max_iterations=400).solve(targets, closure, fingers=fingers)
+        for finger in fingers:
+            idx = list(hand.finger_joints[finger])
+            closure[idx] = result.q[idx]
+    return closure
+
+
+def _place_objects(hand: HandModel, recipe: RoleRecipe, closure: FloatArray) -> tuple[RepresentativeObject, ...]:
+    """Objects in the right hand's palm frame (the stored convention)."""
+    placed = []
+    tips = FingertipFK(hand).positions(closure)
+    mirror = np.array([1.0, -1.0, 1.0]) if hand.spec.side == "left" else np.ones(3)
+    for obj in recipe.objects:
+        if obj.pos is not None:
+            pos = np.array(obj.pos)
+        else:
+            if not obj.fingers:
+                raise TypeteleError("an object without an explicit pos must name the fingers it sits between")
+            placing = [f for f in obj.fingers if f not in recipe.reach] or list(obj.fingers)
+            idx = [hand.fingers.index(f) for f in placing]
+            pos = tips[idx].mean(axis=0) * mirror  # back to the right-hand frame
+        pos = pos + np.array(obj.offset)
+        placed.append(
+            RepresentativeObject(
+                shape=obj.shape,
+                size=obj.size,
+                size_class=obj.size_class,
+                pos=tuple(float(round(v, 5)) for v in pos),  # type: ignore[arg-type]
+                quat=obj.quat,
+                fingers=obj.fingers,
+            )
+        )
+    return tuple(placed)
+
+
+def _reach(
+    hand: HandModel,
+    recipe: RoleRecipe,
+    stretch: FloatArray,
+    closure: FloatArray,
+    objects: Sequence[RepresentativeObject],
+) -> FloatArray:
+    """Closure of the ``reach`` fingers: IK from the stretch posture towards their object's centre."""
+    if not recipe.reach:
+        return closure
+    fingers = tuple(recipe.reach)
+    mirror = np.array([1.0, -1.0, 1.0]) if hand.spec.side == "left" else np.ones(3)
+    targets = []
+    for finger in fingers:
+        spec = recipe.reach[finger]
+        index, offset = (spec, (0.0, 0.0, 0.0)) if isinstance(spec, int) else spec
+        targets.append(np.array(object_for_hand(objects[index], hand).pos) + mirror * np.array(offset))
+    result = FingertipIK(hand, max_iterations=300).solve(np.array(targets), stretch, fingers=fingers)
+    closure = closure.copy()
+    for finger in fingers:
+        idx = list(hand.finger_joints[finger])
+        closure[idx] = result.q[idx]
+    return closure
+
+
+def _close_finger(
+    scene: PostureScene, finger: str, start: FloatArray, end: FloatArray, squeeze: float, steps: int = 240
+) -> tuple[FloatArray, float]:
+    """Close ``finger`` from ``start`` towards ``end`` link by link ("autograsp").
+
+    Every joint of the finger moves towards its closure value; when a link touches
+    an object, that link's joint and the joints before it stop, and the joints after
+    it go on closing until they touch too or reach closure. Stopped joints then press
+    ``squeeze`` rad further. Returns the finger's joint values (n_finger_joints,) and
+    the fraction of the way travelled by the last joint that moved.
+    """
+    model = scene.model
+    idx = np.array(scene.hand.finger_joints[finger])
+    joint_body = np.array([model.jnt_bodyid[j] for j in idx])
+    # joints are ordered from the palm outwards; a link's contact freezes joints up to it
+    moving = np.ones(len(idx), dtype=bool)
+    pressed = np.zeros(len(idx), dtype=bool)  # stopped by an object: these squeeze
+    q = start.copy()
+    travel = end[idx] - start[idx]
+    fraction = np.zeros(len(idx))
+    objects = set(scene.object_geoms)
+    own = scene.finger_bodies(finger)
+    touched_any = False
+    for step in range(1, steps + 1):
+        s = step / steps
+        trial = q.copy()
+        trial[idx[moving]] = start[idx[moving]] + s * travel[moving]
+        scene.pose(trial)
+        hit_bodies: set[int] = set()
+        object_hit = False
+        for c in scene.data.contact[: scene.data.ncon]:
+            if c.dist >= -CONTACT_DEPTH:
+                continue
+            b1, b2 = int(model.geom_bodyid[c.geom1]), int(model.geom_bodyid[c.geom2])
+            if (c.geom1 in objects) != (c.geom2 in objects):  # finger on an object
+                body = b2 if c.geom1 in objects else b1
+                hit_bodies.add(body)
+                object_hit = object_hit or body in own
+            elif c.geom1 not in objects and (b1 in own) != (b2 in own):  # finger on another finger
+                hit_bodies.add(b1 if b1 in own else b2)
+        hits = [k for k, body in enumerate(joint_body) if body in hit_bodies and moving[k]]
+        if hits:
+            last = max(hits)
+            if object_hit:
+                touched_any = True
+                pressed[: last + 1] |= moving[: last + 1]
+            moving[: last + 1] = False
+        else:
+            q = trial
+            fraction[moving] = s
+        if not moving.any():
+            break
+    if touched_any:
+        q[idx[pressed]] += np.sign(travel[pressed]) * squeeze
+    return q[idx], float(fraction.max()) if fraction.size else 1.0
+
+
+def design_role(hand_name: str, recipe: RoleRecipe) -> DesignResult:
+    """Stretch and contract postures of ``recipe`` on hand ``hand_name``."""
+    hand = load_hand(hand_name)
+    stretch = _vector(hand, recipe.stretch, np.zeros(hand.n_joints))
+    closure = _closure(hand, recipe, stretch)
+    objects = _place_objects(hand, recipe, closure)
+    closure = _reach(hand, recipe, stretch, closure, objects)
+    scene = build_posture_scene(hand_name, [object_for_hand(o, hand) for o in objects])
+    contract = stretch.copy()
+    fractions: dict[str, float] = {}
+    # long fingers first, the thumb last: it closes onto what the others already hold
+    order = list(recipe.order) + [f for f in sorted(hand.fingers, key=lambda f: f == "thumb") if f not in recipe.order]
+    for finger in order:
+        idx = list(hand.finger_joints[finger])
+        if recipe.finger_roles.get(finger, finger) == FIXED:
+            fractions[finger] = 0.0
+            continue
+        travel = closure[idx] - stretch[idx]
+        if not np.any(np.abs(travel) > 1e-9):
+            fractions[finger] = 0.0
+            continue
+        if objects:
+            start = contract.copy()
+            start[idx] = stretch[idx]
+            end = contract.copy()
+            end[idx] = closure[idx]
+            contract[idx], fractions[finger] = _close_finger(scene, finger, start, end, recipe.squeeze)
+        else:
+            contract[idx], fractions[finger] = closure[idx], 1.0
+    return DesignResult(stretch=stretch, contract=hand.clip(contract), objects=objects, contact_fraction=fractions)
+
+
+def search_design(hand_name: str, recipe: RoleRecipe, *, attempts: int = 80, seed: int = 0) -> tuple[DesignResult, int]:
+    """Design ``recipe``; if the result fails the physical checks, retry with the design
+    inputs jittered (object positions by up to 1 cm, reach offsets, squeeze) and keep the
+    first variant that passes. Deterministic for a given ``seed``.
+
+    Returns the result and the attempt that produced it (0: the recipe as written).
+    Raises :class:`TypeteleError` listing the problems of the recipe as written when no
+    variant passes.
+    """
+    import dataclasses
+
+    from typetele.library.checks import check_postures
+
+    rng = np.random.default_rng(seed)
+    first_problems: list[str] = []
+    candidate = recipe
+    for attempt in range(attempts + 1):
+        result = design_role(hand_name, candidate)
+        report = check_postures(hand_name, result.stretch, result.contract, result.objects, candidate.finger_roles)
+        if report.ok:
+            return result, attempt
+        if attempt == 0:
+            first_problems = report.problems
+        objects = [
+            dataclasses.replace(o, offset=tuple(np.array(o.offset) + rng.uniform(-0.01, 0.01, 3)))
+            for o in recipe.objects
+        ]
+        reach = {}
+        for finger, spec in recipe.reach.items():
+            index, offset = (spec, (0.0, 0.0, 0.0)) if isinstance(spec, int) else spec
+            reach[finger] = (index, tuple(np.array(offset) + rng.uniform(-0.008, 0.008, 3)))
+        candidate = dataclasses.replace(
+            recipe, objects=objects, reach=reach, squeeze=float(rng.uniform(0.02, recipe.squeeze))
+        )
+    raise TypeteleError(f"no design variant passes the checks on {hand_name}: {first_problems}")

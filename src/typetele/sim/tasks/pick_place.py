@@ -1,0 +1,50 @@
+"""Task 1, pick and place: the right hand puts a tennis ball into a basket."""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+
+from typetele.sim.constants import TABLE_Z
+from typetele.sim.tasks.base import (
+    Phase,
+    Task,
+    add_basket,
+    add_free_body,
+    body_pos,
+    in_box,
+    pick_and_place,
+    set_free_pose,
+)
+
+BALL_R = 0.033  # m, ITF tennis ball
+BASKET = np.array([0.46, 0.02, TABLE_Z])
+BASKET_INNER = np.array([0.11, 0.11, 0.06])
+
+
+class PickPlace(Task):
+    name = "pick_place"
+    title = "Pick and Place"
+    description = "Pick up the tennis ball and place it into the basket."
+    type_ids = {"right": ("power_sphere_grasp",)}  # noqa: RUF012
+    time_limit = 12.0
+
+    def build(self, spec: mujoco.MjSpec) -> None:
+        ball = add_free_body(spec, "ball")
+        ball.add_geom(type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[BALL_R, 0, 0], mass=0.058, condim=4,
+                      friction=[0.9, 0.01, 0.001], rgba=[0.83, 0.93, 0.2, 1])
+        add_basket(spec, "basket", BASKET, BASKET_INNER)
+
+    def reset(self, model: mujoco.MjModel, data: mujoco.MjData, rng: np.random.Generator) -> None:
+        pos = np.array([0.52, -0.24, TABLE_Z + BALL_R])
+        pos[:2] += rng.uniform(-0.015, 0.015, 2)
+        self.layout["ball"] = pos
+        set_free_pose(model, data, "ball", pos)
+
+    def success(self, model: mujoco.MjModel, data: mujoco.MjData) -> bool:
+        centre = BASKET + np.array([0, 0, BASKET_INNER[2]])
+        return in_box(body_pos(model, data, "ball"), centre, BASKET_INNER)
+
+    def solution(self) -> list[Phase]:
+        place = BASKET + np.array([0, 0, 0.05])
+        return pick_and_place("right", self.layout["ball"], place, "power_sphere_grasp", height=0.06)

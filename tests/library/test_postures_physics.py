@@ -1,0 +1,67 @@
+"""Every built-in posture is physically sound on the LEAP model (MuJoCo contacts)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from typetele.library import TypeLibrary
+from typetele.library.checks import SIZE_CLASS_BOUNDS, characteristic_size, check_postures, check_type
+
+LIBRARY = TypeLibrary.load([])
+CASES = [(t.id, hand) for t in LIBRARY for hand in ("leap_right", "leap_left")]
+
+
+@pytest.mark.parametrize(("type_id", "hand"), CASES)
+def test_posture_closes_on_its_object_without_self_collision(type_id: str, hand: str) -> None:
+    for report in check_type(LIBRARY.get(type_id), hand, LIBRARY.vectors):
+        assert report.ok, report.problems
+
+
+def test_every_grasp_type_has_a_design_object_of_its_size_class() -> None:
+    for kind in LIBRARY:
+        if kind.category not in ("general_grasp", "robot_exclusive_grasp"):
+            continue
+        objects = [o for role in kind.roles.values() for o in role.objects]
+        assert objects, f"{kind.id} has no representative object"
+        for obj in objects:
+            low, high = SIZE_CLASS_BOUNDS[obj.size_class]
+            assert low <= characteristic_size(obj) <= high
+
+
+def test_pinch_apertures_follow_object_size() -> None:
+    """A tiny-object pinch closes tighter than a sphere grasp: thumb-to-index tip gap (m)."""
+    from typetele.kinematics import FingertipFK
+    from typetele.robots import load_hand
+
+    fk = FingertipFK(load_hand("leap_right"))
+
+    def gap(type_id: str) -> float:
+        tips = fk.positions(LIBRARY.vectors(type_id, "leap_right").contract)
+        return float(np.linalg.norm(tips[0] - tips[1]))
+
+    assert gap("tip_pinch") < gap("tripod_pinch") < gap("power_sphere_grasp")
+    assert gap("tip_pinch") < 0.03
+
+
+def test_the_checker_catches_a_posture_that_misses_its_object() -> None:
+    kind = LIBRARY.get("power_sphere_grasp")
+    vectors = LIBRARY.vectors(kind.id, "leap_right")
+    role = kind.roles["hand"]
+    report = check_postures(
+        "leap_right", vectors.stretch, vectors.stretch * 0.99 + 0.0, role.objects, role.finger_roles
+    )
+    assert not report.ok
+    assert any("does not reach" in p for p in report.problems)
+
+
+def test_the_checker_catches_self_collision() -> None:
+    kind = LIBRARY.get("flat_palm_press")
+    from typetele.robots import load_hand
+
+    hand = load_hand("leap_right")
+    crossed = np.zeros(hand.n_joints)
+    crossed[hand.joint_index("if_rot")] = 1.0  # index swings into the middle finger
+    crossed[hand.joint_index("mf_rot")] = -1.0
+    report = check_postures("leap_right", np.zeros(hand.n_joints), crossed, (), kind.roles["hand"].finger_roles)
+    assert any("self-collision" in p for p in report.problems)
