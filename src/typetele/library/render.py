@@ -25,9 +25,9 @@ class View:
     lookat: tuple[float, float, float]
 
 
-# Views that show the palm side with the fingers pointing up in the picture.
+# Views from below the palm and the thumb side, where closures are easiest to read.
 VIEWS: dict[str, View] = {
-    "leap": View(azimuth=160.0, elevation=50.0, distance=0.36, lookat=(0.04, -0.01, -0.05)),
+    "leap": View(azimuth=120.0, elevation=35.0, distance=0.38, lookat=(0.03, -0.01, -0.06)),
     "allegro": View(azimuth=160.0, elevation=-10.0, distance=0.42, lookat=(0.0, 0.0, 0.06)),
     "shadow": View(azimuth=90.0, elevation=-10.0, distance=0.45, lookat=(0.0, -0.02, 0.1)),
     "inspire": View(azimuth=180.0, elevation=-10.0, distance=0.42, lookat=(0.0, 0.0, 0.1)),
@@ -65,7 +65,7 @@ def render_postures(
     lookat = np.array(view.lookat)
     if hand.spec.side == "left" and hand.spec.family == "leap":
         lookat[1] = -lookat[1]
-        camera.azimuth = 180.0 - view.azimuth
+        camera.azimuth = -view.azimuth  # the mirror image of the right hand's view
     camera.lookat[:] = lookat
     option = mujoco.MjvOption()
     option.geomgroup[:] = [1, 1, 1, 0, 0, 0]
