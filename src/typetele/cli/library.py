@@ -26,8 +26,11 @@ def list_types(
     json_output: bool = typer.Option(False, "--json", help="Print the library as JSON."),
     user_dir: list[Path] = USER_DIR,
 ) -> None:
-    """Every type: id, name, category and the hands it has postures for."""
+    """Every type: id, name, category and the hands it has postures for (taxonomy order)."""
+    from typetele.library.taxonomy import CATEGORIES
+
     library = _load(user_dir)
+    kinds = sorted(library, key=lambda t: CATEGORIES.index(t.category))
     if json_output:
         print_json(
             {
@@ -40,7 +43,7 @@ def list_types(
                         "attributes": t.attributes.as_dict(),
                         "hands": list(t.hands),
                     }
-                    for t in library
+                    for t in kinds
                 ],
             }
         )
@@ -52,7 +55,7 @@ def list_types(
     table = Table(title=f"TypeTele type library ({len(library)} types)")
     for column in ("id", "name", "category", "hands"):
         table.add_column(column)
-    for t in library:
+    for t in kinds:
         table.add_row(t.id, t.name, CATEGORY_TITLES[t.category], ", ".join(t.hands))
     console.print(table)
 
