@@ -138,7 +138,7 @@ def build_posture_scene(
             size=size,
             pos=list(obj.pos),
             quat=list(obj.quat),
-            rgba=list(OBJECT_RGBA),
+            rgba=[*OBJECT_RGBA[:3], OBJECT_RGBA[3] if max(obj.size) < 0.09 else 0.22],  # big ones see-through
             contype=1,
             conaffinity=1,
             group=2,
