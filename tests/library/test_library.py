@@ -119,6 +119,7 @@ def test_unknown_joint_and_missing_joint_are_reported(tmp_path, type_data) -> No
         (lambda d: d["roles"]["hand"]["postures"]["leap_right"]["stretch"].update(if_mcp="wide"), "if_mcp", "radians"),
         (lambda d: d["roles"]["hand"]["objects"][0].update(shape="blob"), "objects[0].shape", "sphere"),
         (lambda d: d["hand_roles"].update(left="holder"), "hand_roles.left", "hand"),
+        (lambda d: d["roles"]["hand"]["objects"][0].update(travel=-0.01), "objects[0].travel", "between 0 and 0.1"),
     ],
 )
 def test_schema_errors_name_field_and_valid_values(tmp_path, type_data, mutate, field, hint) -> None:

@@ -65,3 +65,13 @@ def test_the_checker_catches_self_collision() -> None:
     crossed[hand.joint_index("mf_rot")] = -1.0
     report = check_postures("leap_right", np.zeros(hand.n_joints), crossed, (), kind.roles["hand"].finger_roles)
     assert any("self-collision" in p for p in report.problems)
+
+
+def test_trigger_and_pump_fingers_push_their_part_through_its_travel() -> None:
+    """The index of trigger_grasp / pump_press_grasp moves its movable part by most of its travel."""
+    for type_id in ("trigger_grasp", "pump_press_grasp"):
+        kind = LIBRARY.get(type_id)
+        part = next(o for o in kind.roles["hand"].objects if o.travel > 0)
+        assert part.fingers == ("index",)
+        report = check_type(kind, "leap_right", LIBRARY.vectors)[0]
+        assert report.ok and "index" in report.touching[1]

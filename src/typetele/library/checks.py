@@ -127,9 +127,14 @@ def check_postures(
         if missing:
             report.problems.append(f"object {k} ({obj.shape}): contract posture does not reach it with {missing}")
         depth = scene.object_penetration(contract, objects=[k])
-        if depth > MAX_SQUEEZE_DEPTH:
+        if depth > MAX_SQUEEZE_DEPTH + obj.travel:
             report.problems.append(
                 f"object {k}: contract presses {depth * 1000:.1f} mm into it (max {MAX_SQUEEZE_DEPTH * 1000:.0f})"
+            )
+        if obj.travel and depth < 0.5 * obj.travel:
+            report.problems.append(
+                f"object {k}: a movable part with {obj.travel * 1000:.0f} mm travel "
+                f"is pushed only {depth * 1000:.1f} mm"
             )
         open_depth = scene.object_penetration(stretch, objects=[k])
         if open_depth > 0.002:

@@ -39,6 +39,7 @@ class ObjectRecipe:
     pos: tuple[float, float, float] | None = None
     quat: tuple[float, float, float, float] = (1.0, 0.0, 0.0, 0.0)
     offset: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    travel: float = 0.0
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -128,6 +129,7 @@ def _place_objects(hand: HandModel, recipe: RoleRecipe, closure: FloatArray) -> 
                 pos=tuple(float(round(v, 5)) for v in pos),  # type: ignore[arg-type]
                 quat=obj.quat,
                 fingers=obj.fingers,
+                travel=obj.travel,
             )
         )
     return tuple(placed)
@@ -159,7 +161,13 @@ def _reach(
 
 
 def _close_finger(
-    scene: PostureScene, finger: str, start: FloatArray, end: FloatArray, squeeze: float, steps: int = 240
+    scene: PostureScene,
+    finger: str,
+    start: FloatArray,
+    end: FloatArray,
+    squeeze: float,
+    travels: Sequence[float],
+    steps: int = 240,
 ) -> tuple[FloatArray, float]:
     """Close ``finger`` from ``start`` towards ``end`` link by link ("autograsp").
 
@@ -179,6 +187,8 @@ def _close_finger(
     travel = end[idx] - start[idx]
     fraction = np.zeros(len(idx))
     objects = set(scene.object_geoms)
+    # a movable part (trigger, pump head) is pushed through its travel; rigid objects stop the link
+    depth_limit = {g: max(CONTACT_DEPTH, travel) for g, travel in zip(scene.object_geoms, travels, strict=True)}
     own = scene.finger_bodies(finger)
     touched_any = False
     for step in range(1, steps + 1):
@@ -193,9 +203,12 @@ def _close_finger(
                 continue
             b1, b2 = int(model.geom_bodyid[c.geom1]), int(model.geom_bodyid[c.geom2])
             if (c.geom1 in objects) != (c.geom2 in objects):  # finger on an object
+                obj = c.geom1 if c.geom1 in objects else c.geom2
+                if c.dist >= -depth_limit[obj]:
+                    continue
                 body = b2 if c.geom1 in objects else b1
                 hit_bodies.add(body)
-                object_hit = object_hit or body in own
+                object_hit = object_hit or (body in own and depth_limit[obj] <= CONTACT_DEPTH)
             elif c.geom1 not in objects and (b1 in own) != (b2 in own):  # finger on another finger
                 hit_bodies.add(b1 if b1 in own else b2)
         hits = [k for k, body in enumerate(joint_body) if body in hit_bodies and moving[k]]
@@ -241,7 +254,8 @@ def design_role(hand_name: str, recipe: RoleRecipe) -> DesignResult:
             start[idx] = stretch[idx]
             end = contract.copy()
             end[idx] = closure[idx]
-            contract[idx], fractions[finger] = _close_finger(scene, finger, start, end, recipe.squeeze)
+            travels = [o.travel for o in objects if o.shape != "none"]
+            contract[idx], fractions[finger] = _close_finger(scene, finger, start, end, recipe.squeeze, travels)
         else:
             contract[idx], fractions[finger] = closure[idx], 1.0
     return DesignResult(stretch=stretch, contract=hand.clip(contract), objects=objects, contact_fraction=fractions)

@@ -277,11 +277,17 @@ add(
         finger("mf", 1.6, 0.0, 1.6, 1.3),
         finger("rf", 1.6, 0.0, 1.6, 1.3),
     ),
-    reach={"thumb": (0, (0.0, 0.04, 0.0)), "index": 1},
+    reach={"thumb": (0, (0.0, 0.04, 0.0))},
     objects=[
         _cylinder_y(0.016, 0.045, 0.03, -0.075, "small", fingers_=("middle", "ring", "thumb")),
+        # the trigger: the index rests on it early in the closure and pulls it 12 mm
         ObjectRecipe(
-            shape="box", size=(0.004, 0.004, 0.01), size_class="tiny", pos=(0.075, 0.0, -0.1), fingers=("index",)
+            shape="box",
+            size=(0.003, 0.005, 0.01),
+            size_class="tiny",
+            pos=(0.068, 0.0, -0.122),
+            fingers=("index",),
+            travel=0.012,
         ),
     ],
 )
@@ -296,8 +302,14 @@ add(
     reach={"thumb": 0},
     objects=[
         _cylinder_y(0.02, 0.035, 0.03, -0.075, "medium", fingers_=("middle", "ring", "thumb")),
+        # the pump head: the index presses it down 10 mm
         ObjectRecipe(
-            shape="box", size=(0.004, 0.004, 0.005), size_class="tiny", fingers=("index",), offset=(-0.004, 0.0, 0.006)
+            shape="box",
+            size=(0.005, 0.005, 0.004),
+            size_class="tiny",
+            pos=(0.117, 0.0, -0.072),
+            fingers=("index",),
+            travel=0.01,
         ),
     ],
 )

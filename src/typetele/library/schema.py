@@ -81,6 +81,8 @@ class RepresentativeObject:
         pos: (3,) m centre in the palm frame of the right hand (mirrored for the left).
         quat: (4,) wxyz orientation in the same frame.
         fingers: robot fingers that close on this object (empty: every moving finger).
+        travel: m; a movable part (a trigger, a pump head) that the contract posture
+            pushes this far past first contact. 0 for a rigid object.
     """
 
     shape: str
@@ -89,6 +91,7 @@ class RepresentativeObject:
     pos: tuple[float, float, float] = (0.0, 0.0, 0.0)
     quat: tuple[float, float, float, float] = (1.0, 0.0, 0.0, 0.0)
     fingers: tuple[str, ...] = ()
+    travel: float = 0.0
 
     def as_dict(self) -> dict[str, Any]:
         out: dict[str, Any] = {
@@ -100,6 +103,8 @@ class RepresentativeObject:
         }
         if self.fingers:
             out["fingers"] = list(self.fingers)
+        if self.travel:
+            out["travel"] = self.travel
         return out
 
 
@@ -276,13 +281,17 @@ def _parse_object(reader: _Reader, value: Any, path: str) -> RepresentativeObjec
         raise reader.fail(f"{path}.fingers", f"expected a list of fingers, got {fingers!r}")
     for finger in fingers:
         reader.choice(finger, f"{path}.fingers", FINGERS)
+    travel = obj.get("travel", 0.0)
+    if not isinstance(travel, (int, float)) or isinstance(travel, bool) or not 0.0 <= travel <= 0.1:
+        raise reader.fail(f"{path}.travel", f"expected metres between 0 and 0.1, got {travel!r}")
     return RepresentativeObject(
         shape=shape,
         size=size,
         size_class=size_class,
-        pos=pos,
-        quat=quat,
-        fingers=tuple(fingers),  # type: ignore[arg-type]
+        pos=pos,  # type: ignore[arg-type]
+        quat=quat,  # type: ignore[arg-type]
+        fingers=tuple(fingers),
+        travel=float(travel),
     )
 
 
