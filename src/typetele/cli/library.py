@@ -174,3 +174,50 @@ def design(
 
     for type_id in type_ids or list(RECIPES):
         redesign(type_id, log=console.print)
+
+
+def _floats(text: str, what: str) -> tuple[float, float, float]:
+    from typetele.errors import TypeteleError
+
+    try:
+        values = tuple(float(v) for v in text.split(","))
+    except ValueError:
+        values = ()
+    if len(values) != 3:
+        raise TypeteleError(f"{what} must be three comma-separated numbers, got {text!r}")
+    return values  # type: ignore[return-value]
+
+
+@app.command("adjust")
+@wrap_errors
+def adjust(
+    type_id: str = typer.Argument(..., help="The type to start from."),
+    finger: list[str] = typer.Option(..., "--finger", help="Fingertip to move (repeat for several)."),
+    offset: str = typer.Option("0,0,0", "--offset", help="Translation x,y,z in m (applied to every --finger)."),
+    rotation: str = typer.Option("0,0,0", "--rotation", help="Rotation vector x,y,z in rad."),
+    frame: str = typer.Option("tip", "--frame", help="Offset frame: tip (the fingertip's own) or palm."),
+    which: str = typer.Option("contract", "--which", help="Posture to adjust: stretch, contract or both."),
+    new_id: str = typer.Option(..., "--new-id", help="Id of the adjusted type."),
+    out: Path = typer.Option(..., "--out", help="User library directory to write the new type file into."),
+    user_dir: list[Path] = USER_DIR,
+) -> None:
+    """Make a new type by moving fingertips of an existing one: q' = IK(FK(q) · T_delta), warm-started."""
+    import json
+
+    from typetele.library.adjust import FingertipOffset, adjust_type
+    from typetele.library.schema import parse_type
+
+    library = _load(user_dir)
+    offsets = [
+        FingertipOffset(
+            finger=f, translation=_floats(offset, "--offset"), rotation=_floats(rotation, "--rotation"), frame=frame
+        )
+        for f in finger
+    ]
+    kind = adjust_type(library, type_id, offsets, new_id=new_id, which=which)
+    out.mkdir(parents=True, exist_ok=True)
+    path = out / f"{new_id}.json"
+    data = kind.as_dict()
+    parse_type(data, str(path))  # the same validation as any user file
+    path.write_text(json.dumps(data, indent=2) + "\n", encoding="utf-8")
+    console.print(f"wrote {path}; use it with --user-dir {out} or TYPETELE_LIBRARY={out}")
