@@ -66,6 +66,31 @@ def test_offline_meets_the_target_on_the_builtin_set(offline, library):
 
     envs = load_environments(library=library)
     results = summarise((e, judge(offline.retrieve(e.command, objects=list(e.scene) or None), e)) for e in envs)
-    # the issue's target is 95% on both kinds; this guards the measured level (50/52 and 16/17)
+    # the issue's target: 95% on both kinds
     assert results["single"].rate >= 0.95
-    assert results["multi"].rate >= 0.94
+    assert results["multi"].rate >= 0.95
+
+
+def test_dev_set_is_held_out_style(library):
+    """A second set, written before tuning, in other phrasings ("could you ...", "I want to ...")."""
+    from importlib import resources
+
+    path = resources.files("typetele.retrieval").joinpath("data").joinpath("dev_set.jsonl")
+    envs = load_environments(str(path), library)
+    kinds = [e.kind for e in envs]
+    assert kinds.count("single") >= 30 and kinds.count("multi") >= 12
+    builtin = {e.command for e in load_environments(library=library)}
+    assert not builtin & {e.command for e in envs}
+
+
+def test_offline_on_the_dev_set(offline, library):
+    """A guard against regressions on the held-out-style set (not a target to tune to)."""
+    from importlib import resources
+
+    from typetele.retrieval.evaluation import summarise
+
+    path = resources.files("typetele.retrieval").joinpath("data").joinpath("dev_set.jsonl")
+    envs = load_environments(str(path), library)
+    results = summarise((e, judge(offline.retrieve(e.command, objects=list(e.scene) or None), e)) for e in envs)
+    assert results["single"].rate >= 0.85
+    assert results["multi"].rate >= 0.80

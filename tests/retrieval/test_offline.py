@@ -48,11 +48,7 @@ def test_handover_only_when_said(offline):
         ("ring the doorbell", "index_poke"),
         ("write a shopping list with the marker", "writing_tripod"),
         ("press the pump of the shampoo bottle", "pump_press_grasp"),
-        pytest.param(
-            "put the soda can in the fridge",
-            "thick_cylinder_grasp",
-            marks=pytest.mark.xfail(strict=True, reason="known weakness: 'can' embeds near 'watering can'"),
-        ),
+        ("put the soda can in the fridge", "thick_cylinder_grasp"),  # a soda can is a can, not a watering can
         ("lift the saucepan by its long handle", "three_finger_load_bearing_wrap"),
     ],
 )
@@ -82,3 +78,64 @@ def test_empty_and_objectless_commands_are_errors(offline):
         offline.retrieve("   ")
     with pytest.raises(RetrievalError, match="no action or object"):
         offline.retrieve("hmm")
+
+
+@pytest.mark.parametrize(
+    "command, expected",
+    [
+        # the head noun decides the kind; a category that only shares a modifier does not ("nail" / "nail gun")
+        ("grab the beer can from the cooler", {"thick_cylinder_grasp"}),
+        ("carry the watering can to the roses", {"curved_handle_grasp", "three_finger_load_bearing_wrap"}),
+        # thin and flat say shape, not size
+        ("pick up the thin metal ruler", {"finger_clamp", "lateral_pinch"}),
+        # a grasp verb asks for a grasp, not a press ("box" is also a thing to press shut)
+        ("grab the shoe box from the shelf", {"wide_span_grasp", "thick_cylinder_grasp"}),
+        # a two-hand type nobody asked for must at least be for the action said
+        ("squeeze the tube of hand cream", {"soft_object_grasp", "thick_cylinder_grasp"}),
+    ],
+)
+def test_object_heads_and_shapes(offline, command, expected):
+    assert set(offline.retrieve(command).type_ids) <= expected
+
+
+def test_two_handles_with_both_hands_is_a_handle_lift(offline):
+    plan = offline.retrieve("lift the plastic crate by its two side handles")
+    assert plan.type_ids == ("bimanual_handle_lift",)
+
+
+def test_part_said_picks_a_type_that_takes_it(offline):
+    assert offline.retrieve("lift the saucepan by its handle").type_ids[0] in (
+        "three_finger_load_bearing_wrap",
+        "small_diameter_wrap",
+    )
+
+
+def test_same_hand_without_letting_go(offline):
+    plan = offline.retrieve(
+        "pick up the pen with your right hand, then take the pencil in the same hand without letting go"
+    )
+    assert plan.steps[-1].right == "dual_object_grasp"
+    assert plan.steps[-1].left is None
+
+
+@pytest.mark.parametrize(
+    "command",
+    ["scrub the pan with the sponge", "could you fold the towel", "I want to swing the racket", "water the plants"],
+)
+def test_unlisted_and_noun_like_verbs_still_plan(offline, command):
+    assert offline.retrieve(command).steps
+
+
+def test_objects_out_of_a_container_are_not_taken(offline):
+    plan = offline.retrieve("take the keys out of the bowl")
+    assert plan.type_ids == ("lateral_pinch",)
+
+
+def test_handing_to_a_person_is_not_a_handover(offline):
+    assert "handover" not in offline.retrieve("hand me the cup").type_ids
+
+
+def test_a_tool_for_the_free_hand_that_is_named(offline):
+    plan = offline.retrieve("hold the lid with your left hand and stir the soup with your right hand")
+    last = plan.steps[-1]
+    assert last.left is not None and last.right is not None

@@ -83,3 +83,37 @@ def sim(
         typer.echo(f"{key:>32}: {value:.4g}")
     if json_output:
         print_json(result)
+
+
+@app.command("recording")
+@wrap_errors
+def recording(
+    seconds: float = typer.Option(60.0, help="Length of the recorded episode, s (simulated)."),
+    fps: float = typer.Option(15.0, help="Recording rate, frames per second."),
+    json_output: bool = typer.Option(False, "--json", help="End with one JSON line of the figures."),
+) -> None:
+    """MB on disk of one episode (640x480 RGB, 4096-point clouds) and frames/s of the sampler and writer."""
+    from typetele.bench.recording import run_recording_bench
+
+    result = run_recording_bench(seconds=seconds, fps=fps)
+    for key, value in result.items():
+        typer.echo(f"{key:>32}: {value}")
+    if json_output:
+        print_json(result)
+
+
+@app.command("teleop")
+@wrap_errors
+def teleop(
+    frames: int = typer.Option(5000, help="Hand-input samples through the session."),
+    switch_every: int = typer.Option(250, help="Step the plan (a type switch with blending) every N frames."),
+    json_output: bool = typer.Option(False, "--json", help="End with one JSON line of the figures."),
+) -> None:
+    """Software latency from a hand-input sample to the hand command (mapping + controller), p50/p99."""
+    from typetele.bench.teleop_latency import run_teleop_bench
+
+    result = run_teleop_bench(frames=frames, switch_every=switch_every)
+    for key, value in result.items():
+        typer.echo(f"{key:>32}: {value:.4g}")
+    if json_output:
+        print_json(result)

@@ -10,6 +10,8 @@ import typer
 
 from typetele import __version__
 from typetele.cli import bench, library, sim_cmds
+from typetele.cli.dataset_cmds import app as dataset_app
+from typetele.cli.demo_cmds import demo
 from typetele.cli.mapping_cmds import calibrate, map_hands
 from typetele.cli.retrieval_cmds import retrieve
 
@@ -22,9 +24,11 @@ app = typer.Typer(
 app.add_typer(library.app, name="library", help="Browse, check and draw the manipulation type library.")
 app.add_typer(bench.app, name="bench", help="Benchmarks that print measured numbers.")
 app.add_typer(sim_cmds.app, name="sim", help="The simulated bimanual robot and the paper's nine tasks.")
+app.add_typer(dataset_app, name="dataset", help="Inspect recorded datasets; make videos of episodes.")
 app.command("calibrate")(calibrate)
 app.command("map")(map_hands)
 app.command("retrieve")(retrieve)
+app.command("demo")(demo)
 
 
 def _version(value: bool) -> None:

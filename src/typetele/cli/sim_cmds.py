@@ -34,8 +34,9 @@ def render(
     out: Path = typer.Option(..., "--out", help="PNG file to write."),
     seed: int = typer.Option(0, help="Placement seed."),
     depth: bool = typer.Option(False, help="Also write the depth image next to it (<out>_depth.png)."),
+    solved: bool = typer.Option(False, "--solved", help="Render the end of the scripted solution instead."),
 ) -> None:
-    """Render the L515 view of a task scene at its start."""
+    """Render the L515 view of a task scene at its start (or, with --solved, after its scripted solution)."""
     import numpy as np
 
     from typetele.sim.camera import SimCamera
@@ -43,11 +44,19 @@ def render(
     from typetele.sim.world import World
 
     chosen = None if task == "scene" else make_task(task)
-    world = World.create(extras=chosen.build if chosen else None)
-    if chosen is not None:
-        rng = np.random.default_rng(seed)
-        world.reset(settle=lambda m, d: chosen.reset(m, d, rng))
-    world.step(50)
+    if solved and chosen is not None:
+        from typetele.sim.scripted import ScriptedRunner
+
+        runner = ScriptedRunner(chosen)
+        result = runner.run(seed)
+        world = runner.world
+        typer.echo(f"{task} seed {seed}: {'success' if result.success else 'FAILED'}")
+    else:
+        world = World.create(extras=chosen.build if chosen else None)
+        if chosen is not None:
+            rng = np.random.default_rng(seed)
+            world.reset(settle=lambda m, d: chosen.reset(m, d, rng))
+        world.step(50)
     camera = SimCamera(world.model, world.data)
     frame = camera.read()
     camera.close()

@@ -44,6 +44,13 @@ class HandController:
         self._sent: FloatArray | None = None
         self._held: FloatArray | None = None
 
+    def reset(self) -> None:
+        """Forget the posted and sent targets (the next tick starts from the measured posture)."""
+        with self._lock:
+            self._target = None
+        self._sent = None
+        self._held = None
+
     def set_target(self, q: FloatArray) -> None:
         """Post joint targets (n_joints,) rad."""
         q = np.asarray(q, dtype=np.float64)

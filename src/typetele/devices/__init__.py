@@ -1,4 +1,4 @@
-"""Hand-input devices: the HandInput protocol, the Rokoko glove, a synthetic hand and replay.
+"""Input devices: hand input (Rokoko glove, synthetic hand, replay) and wrist input (scripted, replay, Quest 3).
 
 Submodules import their optional dependencies (``lz4``) only where needed.
 """
@@ -16,19 +16,35 @@ from typetele.devices.synthetic_hand import (
     grasp_flexion,
     synthetic_stream,
 )
+from typetele.devices.wrist_input import (
+    Buttons,
+    ReplayWristInput,
+    ScriptedWristInput,
+    Waypoint,
+    WristFrame,
+    WristInput,
+    WristStatus,
+)
 
 __all__ = [
     "HUMAN_GRASPS",
+    "Buttons",
     "DeviceError",
     "HandFrame",
     "HandGeometry",
     "HandInput",
     "InputStatus",
     "ReplayInput",
+    "ReplayWristInput",
+    "ScriptedWristInput",
     "StreamFileError",
     "StreamWriter",
     "SyntheticHand",
     "SyntheticHandInput",
+    "Waypoint",
+    "WristFrame",
+    "WristInput",
+    "WristStatus",
     "grasp_flexion",
     "read_stream",
     "synthetic_stream",

@@ -44,7 +44,27 @@ DETERMINERS = frozenset(
         "several",
     ]
 )
-PRONOUNS = frozenset(["it", "them", "this", "that", "these", "those", "one", "ones", "him", "her"])
+PRONOUNS = frozenset(
+    [
+        "it",
+        "them",
+        "this",
+        "that",
+        "these",
+        "those",
+        "one",
+        "ones",
+        "him",
+        "her",
+        "myself",
+        "yourself",
+        "itself",
+        "themselves",
+        "ourselves",
+        "himself",
+        "herself",
+    ]
+)
 PREPOSITIONS = frozenset(
     [
         "into",
@@ -312,19 +332,102 @@ PARTS = frozenset(
 VERB_CLASSES: dict[str, str] = {}
 for _cls, _words in {
     "grasp": "pick grab grasp take lift hold carry get collect bring remove raise catch hug keep fetch "
-    "retrieve store move transfer balance support lug clutch cradle",
+    "retrieve store move transfer balance support lug clutch cradle grip seize snatch swing wave wield dip "
+    "drink sip eat taste stack pack unpack load unload haul drag hoist",
     "contact": "press push poke tap touch pull sweep wipe slide knock ring open close shut turn twist "
     "unscrew screw rotate roll pat flatten scrape tilt shake squeeze wring crush type click flip switch "
-    "unlock lock unplug plug insert pinch",
+    "unlock lock unplug plug insert pinch scrub wash rinse polish rub dust crack hit strike pry peel fold "
+    "crumple tear rip knead stroke pet smooth nudge shove jab dial honk buzz squash mash",
     "tool": "cut snip saw drill write draw sign stir spread spray hammer tighten loosen glue paint brush scoop "
-    "mark staple whisk chop slice mix sketch squirt",
-    "pour": "pour empty dump tip dispense sprinkle fill serve",
-    "release": "place put drop release set lay leave throw toss hang return deposit",
+    "mark staple whisk chop slice mix sketch squirt beat mist water trim prune clip sew sand file sharpen "
+    "vacuum mince dice grate carve shave comb drive nail measure weld solder",
+    "pour": "pour empty dump tip dispense sprinkle fill serve refill ladle drizzle splash",
+    "release": "place put drop release set lay leave throw toss hang return deposit stow",
     "handover": "hand pass give handover",
     "use": "use",
 }.items():
     for _w in _words.split():
         VERB_CLASSES[_w] = _cls
+# verbs that are also common nouns: a verb only where the clause starts with them ("water the plants"),
+# a noun elsewhere ("a glass of water", "with the hammer")
+NOUN_VERBS = frozenset(
+    [
+        "water",
+        "mist",
+        "hammer",
+        "nail",
+        "file",
+        "brush",
+        "paint",
+        "sand",
+        "dice",
+        "comb",
+        "glue",
+        "mark",
+        "type",
+        "ladle",
+        "clip",
+        "saw",
+        "drill",
+        "staple",
+        "spray",
+        "tip",
+        "vacuum",
+        "dust",
+        "switch",
+        "ring",
+        "plug",
+        "lock",
+        "stack",
+        "pack",
+        "load",
+        "support",
+        "store",
+        "squash",
+        "press",
+        "crack",
+        "drink",
+        "set",
+    ]
+)
+# words that may introduce a clause before its verb ("could you please ...", "I want to ...")
+LEAD_WORDS = frozenset(
+    [
+        "to",
+        "please",
+        "can",
+        "could",
+        "would",
+        "will",
+        "you",
+        "i",
+        "we",
+        "want",
+        "need",
+        "like",
+        "let",
+        "lets",
+        "let's",
+        "us",
+        "me",
+        "also",
+        "now",
+        "just",
+        "first",
+        "then",
+        "and",
+        "kindly",
+        "go",
+        "try",
+        "help",
+        "should",
+        "must",
+        "gently",
+        "carefully",
+        "slowly",
+        "quickly",
+    ]
+)
 
 _IRREGULAR = {
     "took": "take",
@@ -430,6 +533,7 @@ class Mention:
     pronoun: bool = False
     modifiers: tuple[str, ...] = ()
     start: int = -1
+    substance_of: str | None = None
 
 
 @dataclass
@@ -443,6 +547,7 @@ class Clause:
     sequential: bool  # starts after "then" / a full stop (not "and" / "while")
     simultaneous: bool
     cues: set[str] = field(default_factory=set)
+    verb_listed: bool = True  # the verb is a known action word (not read as a verb from its position alone)
 
 
 def _char_starts(tokens: list[str]) -> list[int]:
@@ -486,7 +591,11 @@ def _cues(text: str) -> set[str]:
     if re.search(
         r"\b(?:one|same)\s+hand\b.*\b(?:two|both|also|second|while|still|same\s+time)\b|"
         r"\b(?:also|second|another)\b.*\bsame\s+hand\b|\bsame\s+hand\b.*\bstill\b|"
-        r"\btwo\s+\w+(?:\s+\w+)?\s+(?:objects\s+)?(?:with|in)\s+one\s+hand",
+        r"\btwo\s+\w+(?:\s+\w+)?\s+(?:objects\s+)?(?:with|in)\s+one\s+hand|"
+        r"\b(?:same|one|single)\s+hand\b.*\bwithout\s+(?:letting\s+go|releasing|dropping|putting)|"
+        r"\bwithout\s+(?:letting\s+go|releasing|dropping|putting)\b.*\b(?:same|one|single)\s+hand\b|"
+        r"\b(?:both|together|two\s+\w+)\s+in\s+(?:the\s+)?(?:same|one|a\s+single)\s+hand\b|"
+        r"\b\w+\s+and\s+(?:the\s+|a\s+)?\w+(?:\s+\w+)?\s+in\s+(?:one|the\s+same|a\s+single)\s+hand\b",
         t,
     ):
         cues.add("same_hand")
@@ -515,6 +624,19 @@ def _is_function(tok: str) -> bool:
     )
 
 
+def _at_clause_start(tokens: list[str], i: int) -> bool:
+    """Whether only lead words ("could you please", "I want to") or a hand phrase come before token ``i``."""
+    j = i - 1
+    while j >= 0 and (
+        tokens[j] in LEAD_WORDS
+        or tokens[j] in BODY
+        or tokens[j] in DETERMINERS
+        or tokens[j] in ("with", "using", "left", "right", "other", "same", "both", ",")
+    ):
+        j -= 1
+    return j < 0
+
+
 def _content_flags(tokens: list[str]) -> list[bool]:
     """Whether each token belongs to a noun phrase; a verb word does only inside one ("the spray bottle")."""
     flags: list[bool] = []
@@ -528,10 +650,36 @@ def _content_flags(tokens: list[str]) -> list[bool]:
         ):
             flags.append(False)  # "the card lying on", "the tray balanced on"; not "the frying pan"
         elif verb_class(tok):
-            flags.append(i > 0 and (tokens[i - 1] in DETERMINERS or flags[i - 1]))
+            if tok in NOUN_VERBS and prev not in DETERMINERS:
+                flags.append(not _at_clause_start(tokens, i))  # "water the plants" / "pour water into"
+            elif prev in BODY or prev == "of":
+                flags.append(prev == "of")  # "with your left hand hold ..."; "a glass of water"
+            else:
+                flags.append(i > 0 and (tokens[i - 1] in DETERMINERS or flags[i - 1]))
+        elif (
+            nxt in DETERMINERS
+            and nxt not in ("one", "two", "three")
+            and tok not in ("both", "either", "neither")
+            and _at_clause_start(tokens, i)
+        ):
+            flags.append(False)  # an unlisted verb: "scrub the pot", "could you fold the towel"
         else:
             flags.append(True)
     return flags
+
+
+def unlisted_verbs(tokens: list[str], flags: list[bool]) -> set[int]:
+    """Positions of words read as verbs by position alone (not in :data:`VERB_CLASSES`)."""
+    return {
+        i
+        for i, tok in enumerate(tokens)
+        if not flags[i]
+        and not verb_class(tok)
+        and not _is_function(tok)
+        and tok not in ("can", "both", "either", "neither")
+        and tok not in BODY
+        and tok.isalpha()
+    }
 
 
 def _phrases(tokens: list[str], flags: list[bool]) -> list[tuple[int, int]]:
@@ -564,6 +712,8 @@ def _relation(tokens: list[str], start: int, verb_cls: str | None) -> str:
         return "source" if verb_cls == "pour" else "location"
     if before == "by":
         return "part"
+    if before == "of":
+        return "location"  # "out of the bowl", "in front of the sink": not held
     if before in (
         "into",
         "in",
@@ -638,13 +788,15 @@ def parse_clause(text: str, sequential: bool, simultaneous: bool, inherited_verb
     """Read one clause: its verb, its mentions with relations, and cues."""
     tokens = _tokens(text)
     flags = _content_flags(tokens)
-    verbs = [(i, lemma(t)) for i, t in enumerate(tokens) if not flags[i] and verb_class(t)]
+    unlisted = unlisted_verbs(tokens, flags)
+    verbs = [(i, lemma(t)) for i, t in enumerate(tokens) if not flags[i] and (verb_class(t) or i in unlisted)]
     use_at = next((i for i, v in verbs if v == "use"), None)
     main = [(i, v) for i, v in verbs if v != "use"]
     verb = main[0][1] if main else ("use" if use_at is not None else inherited_verb)
-    verb_cls = VERB_CLASSES.get(verb) if verb else None
+    verb_cls = (VERB_CLASSES.get(verb) or ("act" if main and main[0][0] in unlisted else None)) if verb else None
+    cut = tokens.index("without") if "without" in tokens else len(tokens)  # "without letting go of the pen"
     mentions: list[Mention] = []
-    for span, of_span in _merge_of(tokens, _phrases(tokens, flags)):
+    for span, of_span in _merge_of(tokens, _phrases(tokens[:cut], flags[:cut])):
         mention = _make_mention(tokens, span, verb, verb_cls, text)
         if mention is None:
             continue
@@ -672,7 +824,7 @@ def parse_clause(text: str, sequential: bool, simultaneous: bool, inherited_verb
         ):
             mention.relation = "instrument"  # "use the scissors to cut ..."
         mentions.append(mention)
-    for i, tok in enumerate(tokens):  # "place it", "cut it with ...": refers back
+    for i, tok in enumerate(tokens[:cut]):  # "place it", "cut it with ...": refers back
         if tok in ("it", "them") and i > 0:
             mentions.append(
                 Mention(
@@ -689,8 +841,9 @@ def parse_clause(text: str, sequential: bool, simultaneous: bool, inherited_verb
     for m in mentions:
         if m.head in PARTS and m.start > 0 and tokens[m.start - 1] in ("its", "their") and not m.part:
             m.relation = "part"  # "press its pump": the part of what is already named
-        if m.head in SUBSTANCES and " of " not in m.text:
-            m.relation = "substance" if m.relation in ("object", "destination") else m.relation
+        if m.head in SUBSTANCES and " of " not in m.text and m.relation in ("object", "destination"):
+            m.substance_of = m.relation  # "pour the milk": what it was before it was read as a substance
+            m.relation = "substance"
     if any(m.relation == "substance" for m in mentions):
         for m in mentions:
             if m.relation == "location" and tokens[max(m.start - 1, 0)] in DETERMINERS | {"from"}:
@@ -698,6 +851,8 @@ def parse_clause(text: str, sequential: bool, simultaneous: bool, inherited_verb
     for k, m in enumerate(mentions):  # "the bag by its handles": the bag, taken by its handles
         if m.relation == "part" and k > 0 and not mentions[k - 1].pronoun and not mentions[k - 1].part:
             mentions[k - 1].part = m.text
+    if verb_cls == "act":  # an unlisted verb works a tool if the clause names one, else handles its object
+        verb_cls = "tool" if any(m.relation == "instrument" for m in mentions) else "grasp"
     hands = [(m.start(), (m.group("which") or "other").lower()) for m in HAND_PHRASE.finditer(" ".join(tokens))]
     char_starts = _char_starts(tokens)
     held = [m for m in mentions if m.relation in ("object", "instrument", "source", "part")]
@@ -729,7 +884,14 @@ def parse_clause(text: str, sequential: bool, simultaneous: bool, inherited_verb
         sequential=sequential,
         simultaneous=simultaneous or bool(SIMULTANEOUS.search(text)),
         cues=_cues(text),
+        verb_listed=bool(verb) and not (main and main[0][0] in unlisted),
     )
+
+
+_LEADING_HAND = re.compile(
+    r"^\s*(?:with|using|in)\s+(?:the|my|your|his|her|their|one|its)?\s*(?:left|right|other|same|free)?\s*"
+    r"(?:hand|palm|fingers)\s*,?\s*"
+)
 
 
 def _split_and(text: str) -> list[str]:
@@ -738,8 +900,11 @@ def _split_and(text: str) -> list[str]:
     out: list[str] = [parts[0]]
     for k in range(1, len(parts), 2):
         joiner, rest = parts[k], parts[k + 1]
-        first = _tokens(rest)[:3]
+        first = _LEADING_HAND.sub("", rest.lower(), count=1)  # "and with your right hand hit it ..."
+        first = _tokens(first)[:3]
         starts_verb = any(verb_class(t) for t in first[:2]) and not (first and first[0] in DETERMINERS)
+        if not starts_verb and len(first) > 1 and first[1] in DETERMINERS and first[1] not in ("one", "two"):
+            starts_verb = first[0].isalpha() and not _is_function(first[0]) and first[0] not in BODY  # "and bend the"
         if starts_verb or joiner in ("while", "whilst"):
             out.append(("while " if joiner in ("while", "whilst") else "") + rest)
         else:

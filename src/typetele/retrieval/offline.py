@@ -8,26 +8,35 @@ acts and the left takes a second object that must be held at the same time.
 
 from __future__ import annotations
 
+import re
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
 from typetele.library import TypeLibrary
-from typetele.retrieval.decompose import Clause, Mention, decompose, lemma
+from typetele.retrieval.decompose import Clause, Mention, _hand_of, decompose, lemma
 from typetele.retrieval.embedding import Embedder, shared_embedder
 from typetele.retrieval.errors import RetrievalError
 from typetele.retrieval.plan import Plan, build_plan
-from typetele.retrieval.scoring import Query, TypeIndex
+from typetele.retrieval.scoring import Query, TypeIndex, noun_phrase
 
 BACKEND = "offline"
 P_BIMANUAL = 0.10  # a bimanual type takes both hands: only when it clearly fits better
-P_NON_GRASP_FOR_GRASP = 0.06
+P_BIMANUAL_OFF_PURPOSE = 0.15  # and more when its purposes do not name the clause's verb
+P_NON_GRASP_FOR_GRASP = 0.15
 HELD_TOOL_MATCH = 0.55  # purpose similarity above which a held tool does the clause's action
 SCENE_MATCH = 0.55  # cosine above which a mention is one of the objects in view
 TYPED_RELATIONS = ("object", "instrument", "source")
 # types whose use the command must ask for in so many words (a cue of decompose._cues)
 CUE_GATED = {"handover": "handover", "dual_object_grasp": "same_hand"}
+# "hand me the cup", "pass it to him": a person receives it, not the other hand
+_TO_PERSON = re.compile(r"\b(?:hand|pass|give|bring)\w*\s+(?:me|us|him|her|them)\b|\bto\s+(?:me|us|him|her)\b", re.I)
+
+
+def _hand_said(text: str) -> str | None:
+    hand = _hand_of(text)
+    return hand if hand in ("left", "right") else None
 
 
 @dataclass
@@ -123,7 +132,7 @@ class _Planner:
             if c.verb:
                 texts.append(self._verb_phrase(c))
             for m in c.mentions:
-                texts.extend(q for q in self._query_texts(m) if q)
+                texts.extend(q for q in (*self._query_texts(m), self._head_text(m)) if q)
         return texts
 
     @staticmethod
@@ -135,7 +144,16 @@ class _Planner:
     def _query_texts(m: Mention) -> tuple[str, str, str | None]:
         action = f"{m.verb} {m.text}" if m.verb else m.text
         part = f"{m.part} of the {m.head}" if m.part else None
-        return m.text, action, part
+        obj = m.text
+        if m.part and obj.endswith(f" {m.part}"):  # "pan handle" from "the handle of the pan": the pan
+            obj = obj[: -len(m.part) - 1]
+        return obj, action, part
+
+    def _head_text(self, m: Mention) -> str | None:
+        """The head noun alone, for a compound object ("can" of "soda can", "brush" of "hairbrush")."""
+        text = self._query_texts(m)[0]
+        head, _ = noun_phrase(text, self.index.heads)
+        return head if m.relation != "implicit" and head and head != text else None
 
     def _vector(self, text: str) -> np.ndarray:
         if text not in self.vectors:
@@ -144,7 +162,10 @@ class _Planner:
 
     # ------------------------------------------------------------------ walk
     def run(self) -> list[_StepDraft]:
-        goal_only = not any(c.verb for c in self.clauses)
+        # a goal ("prepare breakfast") names no known action: with objects in view, it is planned from them
+        goal_only = not any(c.verb and c.verb_listed for c in self.clauses)
+        if goal_only and not self.scene:
+            goal_only = not any(c.verb for c in self.clauses)
         if goal_only and self.scene:
             self._plan_scene()
             return self.drafts
@@ -172,9 +193,12 @@ class _Planner:
         cls = c.verb_class
         pronoun_refs = [m for m in c.mentions if m.pronoun and m.relation in (*TYPED_RELATIONS, "destination")]
         concrete = [m for m in c.mentions if not m.pronoun]
-        if cls == "handover" or "handover" in c.cues:
+        if "handover" in c.cues or (cls == "handover" and not _TO_PERSON.search(c.text)):
             self._handover(c, concrete)
             return
+        if cls == "handover":  # "hand me the remote": take it to give it, no change of hands
+            c = replace(c, verb_class="grasp")
+            cls = "grasp"
         held_keys = {part for h in self.held.values() if h for part in h.key.split(" + ")}
         unheld = [m for m in concrete if m.relation in ("object", "source") and m.text not in held_keys]
         if cls == "release" and unheld and not pronoun_refs:
@@ -199,6 +223,9 @@ class _Planner:
             return
         self._queue: list[Mention] = []
         typed = self._typed_mentions(c, concrete)
+        if not typed and not any(self.held.values()):
+            # "flatten the dough with your palm", "take the milk out": the substance is what the hand handles
+            typed = [m for m in concrete if m.relation == "substance" and m.substance_of == "object"][:1]
         if not typed:
             self._append_text(c.text)
             return
@@ -206,7 +233,7 @@ class _Planner:
         for m in self._queue:  # the rest of a list of objects, one step each
             self._assign(
                 Clause(
-                    text=f"{c.verb} the {m.text}",
+                    text=f"{c.verb or 'take'} the {m.text}",
                     verb=c.verb,
                     verb_class=c.verb_class,
                     mentions=[m],
@@ -230,9 +257,13 @@ class _Planner:
             if not instruments and not self._held_tool_does(c):
                 # with both hands busy, only the hand itself can still act (poke, press): no new grasp
                 typed += [m for m in objects if not both_busy or self._is_non_grasp(m, c)]
-        elif cls == "tool" and not instruments and not typed and not self._held_tool_does(c, any_held=True):
+        elif cls == "tool" and not instruments and not typed:
             pronoun = next((m for m in c.mentions if m.pronoun), None)
-            hand = objects[0].hand if objects else (pronoun.hand if pronoun else None)
+            hand = (objects[0].hand if objects else (pronoun.hand if pronoun else None)) or _hand_said(c.text)
+            if hand in ("left", "right") and self.held[hand] is None:
+                pass  # "stir the stew with your right hand" while the left holds the lid: a new tool
+            elif self._held_tool_does(c, any_held=True):
+                return [m for m in typed if m.relation == "implicit"]
             typed.append(
                 Mention(text=str(c.verb), head=str(c.verb), verb=c.verb, relation="implicit", clause=c.text, hand=hand)
             )
@@ -257,7 +288,7 @@ class _Planner:
 
     def _held_tool_does(self, c: Clause, any_held: bool = False) -> bool:
         """Whether a held object's type serves this clause's action ("flip the pancake" with a spatula)."""
-        workpiece = self.last_object if any(m.pronoun for m in c.mentions) else None
+        workpiece = self.last_object if any(self._refers_to_last(m) for m in c.mentions) else None
         held = [h for h in self.held.values() if h and h.key != workpiece]
         if not held or not c.verb:
             return False
@@ -269,6 +300,15 @@ class _Planner:
             if sims[i] >= HELD_TOOL_MATCH or lemma(c.verb) in self.index.types[i].purpose_verbs:
                 return True
         return False
+
+    def _refers_to_last(self, m: Mention) -> bool:
+        """Whether pronoun ``m`` can stand for the last object ("them" does not stand for one watering can)."""
+        if not m.pronoun or not self.last_object:
+            return False
+        if m.text == "them":
+            last = self.last_object.split()[-1]
+            return last.endswith("s") and not last.endswith("ss")
+        return True
 
     def _ground(self, m: Mention) -> Mention:
         """Replace a mention by the object in view it names, if one is close enough."""
@@ -295,11 +335,17 @@ class _Planner:
         obj_text, action_text, part_text = self._query_texts(m)
         if m.relation == "implicit":
             obj_text = action_text = m.text
-        for t in (obj_text, action_text, part_text, clause_text):
+        head_text = self._head_text(m)
+        for t in (obj_text, action_text, part_text, clause_text, head_text):
             if t:
                 self._vector(t)
         query = Query(
-            mention=m, object_text=obj_text, action_text=action_text, part_text=part_text, clause_text=clause_text
+            mention=m,
+            object_text=obj_text,
+            action_text=action_text,
+            part_text=part_text,
+            clause_text=clause_text,
+            head_text=head_text,
         )
         score = self.index.score(query, self.vectors)
         idx = self.index
@@ -307,6 +353,11 @@ class _Planner:
             score = np.where(idx.bimanual, score + 1.0, score)
         elif "steady" not in cues:
             score = np.where(idx.bimanual, score - P_BIMANUAL, score)
+            # a two-hand type unasked for must at least be for this action ("open the jar": hold and twist;
+            # "squeeze the tube": no)
+            verb = lemma(m.verb) if m.verb else ""
+            agrees = np.array([verb in t.purpose_verbs for t in idx.types])
+            score = np.where(idx.bimanual & ~agrees, score - P_BIMANUAL_OFF_PURPOSE, score)
         if m.hand in ("left", "right", "same") or (m.hand == "other" and "steady" not in cues):
             score = np.where(idx.bimanual, score - 1.0, score)  # one hand was named: not a two-hand type
         for type_id, cue in CUE_GATED.items():  # a hand-over, two objects in one hand: only when said

@@ -17,6 +17,7 @@ from typetele.control.safety import EmergencyStop
 from typetele.devices.robot import Pose
 from typetele.library import TypeLibrary
 from typetele.robots.fingers import SIDES, Side
+from typetele.robots.hands import load_hand
 from typetele.sim import constants as C
 from typetele.sim.tasks.base import HandGoal, Task
 from typetele.sim.world import World
@@ -42,15 +43,21 @@ class PostureSource:
     def __init__(self, library: TypeLibrary | None = None) -> None:
         self.library = library or TypeLibrary.load()
         self._cache: dict[tuple[str, Side], tuple[np.ndarray, np.ndarray]] = {}
+        self._fingers: dict[Side, dict[str, tuple[int, ...]]] = {}
 
     def posture(self, goal: HandGoal, side: Side) -> np.ndarray:
-        """(16,) rad: ``stretch + closure * (contract - stretch)``."""
+        """(16,) rad: ``stretch + r * (contract - stretch)``, ``r`` the goal's closure of each finger."""
         key = (goal.type_id, side)
         if key not in self._cache:
             vectors = self.library.vectors(goal.type_id, f"leap_{side}")
             self._cache[key] = (vectors.stretch, vectors.contract)
+        if side not in self._fingers:
+            self._fingers[side] = dict(load_hand(f"leap_{side}").finger_joints)
         stretch, contract = self._cache[key]
-        return stretch + float(np.clip(goal.closure, 0.0, 1.0)) * (contract - stretch)
+        ratio = np.full(len(stretch), goal.ratio(""))
+        for finger, idx in self._fingers[side].items():
+            ratio[list(idx)] = goal.ratio(finger)
+        return stretch + ratio * (contract - stretch)
 
 
 class ScriptedRunner:
@@ -72,6 +79,8 @@ class ScriptedRunner:
         self.world.reset(settle=lambda m, d: self.task.reset(m, d, rng))
         for controller in self.arms.values():
             controller.reset()
+        for hand in self.hands.values():  # a run must not start from the last run's sent posture
+            hand.reset()
         self.hand_goal: dict[Side, HandGoal] = {}
 
     def _wrist_target(self, side: Side, world_T_palm: Pose) -> Pose:

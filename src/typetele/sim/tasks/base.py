@@ -2,14 +2,18 @@
 
 from __future__ import annotations
 
+import functools
 from abc import ABC, abstractmethod
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 
 import mujoco
 import numpy as np
 import numpy.typing as npt
 
+from typetele.control.rotations import quat_from_matrix, quat_from_rotvec, quat_mul, quat_to_matrix, rotate
 from typetele.devices.robot import Pose
+from typetele.library import TypeLibrary
 from typetele.robots.fingers import Side
 
 FloatArray = npt.NDArray[np.float64]
@@ -17,10 +21,19 @@ FloatArray = npt.NDArray[np.float64]
 
 @dataclass(frozen=True)
 class HandGoal:
-    """A hand's posture: the type's stretch-contract interpolation at ``closure`` (0 open .. 1 closed)."""
+    """A hand's posture: the type's stretch-contract interpolation at ``closure`` (0 open .. 1 closed).
+
+    ``fingers`` overrides the closure of single robot fingers (``{"thumb": 0.4}``), as the
+    interpolation mapping does when the operator's fingers close by different amounts.
+    """
 
     type_id: str
     closure: float
+    fingers: Mapping[str, float] = field(default_factory=dict)
+
+    def ratio(self, finger: str) -> float:
+        """Closure of robot finger ``finger``, clipped to [0, 1]."""
+        return float(np.clip(self.fingers.get(finger, self.closure), 0.0, 1.0))
 
 
 @dataclass(frozen=True)
@@ -150,6 +163,10 @@ def palm_down(pos: FloatArray, yaw: float = 0.0) -> Pose:
     return Pose(pos, [np.cos(yaw / 2), 0.0, 0.0, np.sin(yaw / 2)])
 
 
+#: Where an idle hand waits, out of the other hand's way (world_T_palm, palm down).
+PARK_LEFT = Pose(np.array([0.20, 0.50, 1.05]), np.array([1.0, 0.0, 0.0, 0.0]))
+PARK_RIGHT = Pose(np.array([0.20, -0.50, 1.05]), np.array([1.0, 0.0, 0.0, 0.0]))
+
 #: Palm-frame offset from the palm origin to where a top-down grasp holds its object (right hand);
 #: the left hand's is the mirror image (y negated).
 GRASP_OFFSET_RIGHT = np.array([0.05, -0.045, 0.0])
@@ -176,3 +193,136 @@ def pick_and_place(side: Side, obj: FloatArray, place: FloatArray, type_id: str,
         Phase(f"{prefix}carry", 2.5, {side: palm_down(np.r_[place[:2] - off[:2], lift])}),
         Phase(f"{prefix}release", 1.0, {}, {side: HandGoal(type_id, 0.0)}),
     ]
+
+
+# ------------------------------------------------------------------------ grasps from the type library
+
+
+@functools.lru_cache(maxsize=1)
+def _library() -> TypeLibrary:
+    return TypeLibrary.load()
+
+
+def design_object(type_id: str, side: Side, index: int = 0):  # noqa: ANN201 (the library's RepresentativeObject)
+    """Design object ``index`` of ``type_id`` for the ``side`` hand's role, as the library gives it (right palm frame)."""
+    kind = _library().get(type_id)
+    role = kind.role_for(side) if side in kind.hand_roles else next(iter(kind.roles.values()))
+    return role.objects[index]
+
+
+def design_pose(type_id: str, side: Side, index: int = 0) -> Pose:
+    """``palm_T_object`` of design object ``index`` of ``type_id`` for the ``side`` hand.
+
+    The library gives design objects in the right palm frame; the left hand's is the
+    mirror image (y -> -y), which maps a rotation R to S R S with S = diag(1, -1, 1).
+    """
+    obj = design_object(type_id, side, index)
+    pos, quat = np.array(obj.pos, dtype=np.float64), np.array(obj.quat, dtype=np.float64)
+    if side == "left":
+        pos[1] = -pos[1]
+        quat = quat * np.array([1.0, -1.0, 1.0, -1.0])
+    return Pose(pos, quat)
+
+
+def grasp_palm(world_T_object: Pose, type_id: str, side: Side, index: int = 0, *,
+               shift: FloatArray = (0.0, 0.0, 0.0)) -> Pose:
+    """``world_T_palm`` that puts the object where the type's design object sits in the palm.
+
+    ``world_T_object`` gives the frame of the object that should coincide with the
+    design object's frame (for a cylinder: its axis along z). ``shift`` (3,) m moves
+    the design object in the palm frame (an object smaller or larger than designed).
+    """
+    palm_T_obj = design_pose(type_id, side, index)
+    palm_T_obj = Pose(palm_T_obj.pos + np.asarray(shift, dtype=np.float64), palm_T_obj.quat)
+    return world_T_object.compose(palm_T_obj.inverse())
+
+
+def backed_off(palm: Pose, distance: float, direction: FloatArray = (0.0, 0.0, 1.0)) -> Pose:
+    """``palm`` moved ``distance`` m along ``direction`` given in the palm frame (default: the back of the hand)."""
+    return Pose(palm.pos + rotate(palm.quat, np.asarray(direction, dtype=np.float64)) * distance, palm.quat)
+
+
+def moved(palm: Pose, delta: FloatArray) -> Pose:
+    """``palm`` translated by ``delta`` (3,) m in the world frame."""
+    return Pose(palm.pos + np.asarray(delta, dtype=np.float64), palm.quat)
+
+
+def rotated(pose: Pose, rotvec: FloatArray, *, about: FloatArray | None = None) -> Pose:
+    """``pose`` turned by the world-frame rotation vector ``rotvec`` (rad) about point ``about`` (default its own)."""
+    q = quat_from_rotvec(np.asarray(rotvec, dtype=np.float64))
+    centre = pose.pos if about is None else np.asarray(about, dtype=np.float64)
+    return Pose(centre + rotate(q, pose.pos - centre), quat_mul(q, pose.quat))
+
+
+def frame(x: FloatArray, z: FloatArray, pos: FloatArray = (0.0, 0.0, 0.0)) -> Pose:
+    """A pose at ``pos`` whose x axis is along ``x`` and z axis along ``z`` (orthogonalised), world frame."""
+    z = np.asarray(z, dtype=np.float64) / np.linalg.norm(z)
+    x = np.asarray(x, dtype=np.float64)
+    x = x - z * (x @ z)
+    x /= np.linalg.norm(x)
+    return Pose(np.asarray(pos, dtype=np.float64), quat_from_matrix(np.stack([x, np.cross(z, x), z], axis=1)))
+
+
+def grasp_and_place(side: Side, world_T_object: Pose, type_id: str, *, place: FloatArray | None = None,
+                    shift: FloatArray = (0.0, 0.0, 0.0), index: int = 0, approach: HandGoal | None = None,
+                    back_off: float = 0.10, back_dir: FloatArray = (0.0, 0.0, 1.0), lift: float = 0.18,
+                    closure: float = 1.0, prefix: str = "", carry_s: float = 2.5) -> list[Phase]:
+    """Reach, grasp with ``type_id`` (the object where the type's design object sits), lift, carry, release.
+
+    Args:
+        world_T_object: the object frame matched to the design object (see :func:`grasp_palm`).
+        place: world point (3,) m the object is carried to (above it by nothing: give the drop height);
+            ``None`` ends after the lift.
+        shift: design-object shift in the palm frame, m (an object of another size than designed).
+        approach: the hand's shape on the way in (default: the type's stretch).
+        back_off: m the palm stays away along ``back_dir`` (palm frame) before the final approach.
+        lift: m the palm rises after closing.
+    """
+    palm = grasp_palm(world_T_object, type_id, side, index, shift=shift)
+    up = moved(palm, (0.0, 0.0, lift))
+    opening = approach or HandGoal(type_id, 0.0)
+    phases = [
+        Phase(f"{prefix}reach", 2.0, {side: backed_off(palm, back_off, back_dir)}, {side: opening}),
+        Phase(f"{prefix}approach", 1.2, {side: palm}),
+        Phase(f"{prefix}close ({type_id})", 1.0, {}, {side: HandGoal(type_id, closure)}),
+        Phase(f"{prefix}lift", 1.5, {side: up}),
+    ]
+    if place is not None:
+        delta = np.asarray(place, dtype=np.float64) - world_T_object.pos
+        delta[2] = max(delta[2], 0.0)
+        carried = moved(palm, delta)
+        phases += [
+            Phase(f"{prefix}carry", carry_s, {side: Pose(np.r_[carried.pos[:2], max(up.pos[2], carried.pos[2])],
+                                                         palm.quat)}),
+            Phase(f"{prefix}lower", 0.8, {side: carried}),
+            Phase(f"{prefix}release", 0.8, {}, {side: HandGoal(type_id, 0.0)}),
+        ]
+    return phases
+
+
+def cylinder_grasp(pos: FloatArray, axis: FloatArray, type_id: str, side: Side, *, palm_normal: FloatArray,
+                   fingers: FloatArray | None = None, index: int = 0,
+                   shift: FloatArray = (0.0, 0.0, 0.0)) -> Pose:
+    """``world_T_palm`` grasping the cylinder at ``pos`` along ``axis`` with the type's design cylinder.
+
+    Of the palm poses that put the design cylinder on this one (a turn about the axis, and
+    which way the axis runs), the one whose palm normal (palm -z, where the palm faces) is
+    closest to ``palm_normal``, then whose fingers are closest to ``fingers``, is chosen.
+    """
+    axis = np.asarray(axis, dtype=np.float64) / np.linalg.norm(axis)
+    normal = np.asarray(palm_normal, dtype=np.float64)
+    ref = np.array([1.0, 0.0, 0.0]) if abs(axis[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
+    base = frame(ref, axis, pos)
+    best, best_score = None, -np.inf
+    for flip in (0.0, np.pi):
+        for angle in np.linspace(0.0, 2 * np.pi, 72, endpoint=False):
+            q = quat_mul(base.quat, quat_mul(quat_from_rotvec([flip, 0.0, 0.0]), quat_from_rotvec([0.0, 0.0, angle])))
+            palm = grasp_palm(Pose(base.pos, q), type_id, side, index, shift=shift)
+            rot = quat_to_matrix(palm.quat)
+            score = float(-rot[:, 2] @ normal)
+            if fingers is not None:
+                score += 0.1 * float(rot[:, 0] @ np.asarray(fingers, dtype=np.float64))
+            if score > best_score + 1e-9:
+                best, best_score = palm, score
+    assert best is not None
+    return best

@@ -5,21 +5,25 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 
+from typetele.devices.robot import Pose
 from typetele.sim.constants import TABLE_Z
 from typetele.sim.tasks.base import (
+    HandGoal,
     Phase,
     Task,
     add_basket,
     add_free_body,
     body_pos,
+    grasp_and_place,
     in_box,
-    pick_and_place,
     set_free_pose,
 )
 
 BALL_R = 0.033  # m, ITF tennis ball
 BASKET = np.array([0.46, 0.02, TABLE_Z])
 BASKET_INNER = np.array([0.11, 0.11, 0.06])
+#: where the ball sits relative to power_sphere_grasp's 4 cm design sphere, palm frame, m
+BALL_SHIFT = np.array([0.015, 0.0, -0.006])
 
 
 class PickPlace(Task):
@@ -46,5 +50,8 @@ class PickPlace(Task):
         return in_box(body_pos(model, data, "ball"), centre, BASKET_INNER)
 
     def solution(self) -> list[Phase]:
-        place = BASKET + np.array([0, 0, 0.05])
-        return pick_and_place("right", self.layout["ball"], place, "power_sphere_grasp", height=0.06)
+        # palm down over the ball; the ball is 7 mm smaller than the design sphere, so it sits
+        # deeper towards the fingertips; the thumb comes in mostly closed so it clears the table
+        t = "power_sphere_grasp"
+        return grasp_and_place("right", Pose(self.layout["ball"], [1, 0, 0, 0]), t, shift=BALL_SHIFT,
+                               approach=HandGoal(t, 0.3, {"thumb": 0.9}), place=BASKET + np.array([0, 0, 0.09]))

@@ -1,62 +1,134 @@
-"""Task 6, spray water: grasp the spray bottle and pull its trigger (a sprung hinge) through its travel."""
+"""Task 6, spray water: grasp the spray bottle by its grip and pull its trigger (a sprung hinge) through its travel.
+
+The bottle is shaped around ``trigger_grasp``'s design objects: the grip is the
+type's 1.6 cm cylinder (held by middle, ring and thumb), and the trigger lever
+hangs where the type puts its index finger, hinged so that the index's curl from
+the stretch to the contract posture pulls it through its travel. Bottle frame:
+z up along the grip, x towards the nozzle; origin at the grip's design centre.
+"""
 
 from __future__ import annotations
 
 import mujoco
 import numpy as np
 
+from typetele.control.rotations import quat_from_rotvec
+from typetele.devices.robot import Pose
 from typetele.sim.constants import TABLE_Z
 from typetele.sim.tasks.base import (
     HandGoal,
     Phase,
     Task,
     add_free_body,
-    grasp_offset,
+    backed_off,
+    design_object,
+    design_pose,
+    grasp_palm,
     hinge_angle,
-    palm_down,
+    moved,
     set_free_pose,
 )
 
-TRAVEL = 0.35  # rad, trigger travel
+TYPE = "trigger_grasp"
+LEVER = 0.03  # m, hinge to the trigger plate's centre
+#: rad, the trigger's travel to its back stop: 10 mm at the plate, less than the 12 mm the index's
+#: contract pulls it (the type's design ``travel``), so a full curl pulls it past its travel
+TRAVEL = 0.010 / LEVER
 PULLED = 0.9 * TRAVEL  # success threshold
+WIDEN = 0.024  # m, the plate's extension towards the grip
+SPRING = 0.2  # N m / rad, return spring (preloaded by 0.1 rad): ~3 N at the plate when pulled
+GRIP_R, GRIP_HALF = 0.018, 0.065  # m, the grip (2 mm over the type's design cylinder: the wrap squeezes it)
+GRIP_Z = -0.007  # m, grip centre in the bottle frame (its top 1.3 cm past the design cylinder's, for the thumb)
+BODY_R, BODY_HALF = 0.04, 0.06  # m, the reservoir below the grip (0.6 l)
+BASE_Z = GRIP_Z - GRIP_HALF - 2 * BODY_HALF  # m, bottom of the bottle in its frame
+#: bottle frame relative to the grip's design frame (design z runs towards the ring finger: bottle -z)
+GRIP_T_BOTTLE = Pose([0.0, 0.0, 0.0], quat_from_rotvec([np.pi, 0.0, 0.0]))
+BOX, CYL = mujoco.mjtGeom.mjGEOM_BOX, mujoco.mjtGeom.mjGEOM_CYLINDER
+
+
+def _in_bottle(palm_point: np.ndarray) -> np.ndarray:
+    """A point given in the palm frame (right hand, grasped) in the bottle frame."""
+    palm_T_bottle = design_pose(TYPE, "right", 0).compose(GRIP_T_BOTTLE)
+    return palm_T_bottle.inverse().compose(Pose(palm_point, [1, 0, 0, 0])).pos
 
 
 class Spray(Task):
     name = "spray"
     title = "Spray Water"
     description = "Use the spray bottle to spray water toward the target direction."
-    type_ids = {"right": ("trigger_grasp",)}  # noqa: RUF012
-    time_limit = 10.0
+    type_ids = {"right": (TYPE,)}  # noqa: RUF012
+    time_limit = 12.0
 
     def build(self, spec: mujoco.MjSpec) -> None:
-        bottle = add_free_body(spec, "bottle")  # 500 ml bottle, water inside: 0.55 kg
-        bottle.add_geom(type=mujoco.mjtGeom.mjGEOM_CYLINDER, size=[0.035, 0.09, 0], mass=0.5, condim=4,
-                        rgba=[0.3, 0.6, 0.9, 0.9])
-        bottle.add_geom(type=mujoco.mjtGeom.mjGEOM_CYLINDER, size=[0.014, 0.025, 0], pos=[0, 0, 0.115], mass=0.02,
-                        rgba=[0.95, 0.95, 0.95, 1])
-        bottle.add_geom(type=mujoco.mjtGeom.mjGEOM_BOX, size=[0.04, 0.015, 0.015], pos=[0.02, 0, 0.155], mass=0.02,
-                        rgba=[0.95, 0.95, 0.95, 1])
-        trigger = bottle.add_body(name="trigger", pos=[0.045, 0, 0.14])
+        bottle = add_free_body(spec, "bottle")  # a 0.6 l trigger sprayer, half full: 0.4 kg
+        clear, white = [0.3, 0.6, 0.9, 0.85], [0.95, 0.95, 0.95, 1]
+        bottle.add_geom(name="bottle_body", type=CYL, size=[BODY_R, BODY_HALF, 0],
+                        pos=[0, 0, BASE_Z + BODY_HALF], mass=0.3, condim=4, rgba=clear)
+        bottle.add_geom(name="bottle_grip", type=CYL, size=[GRIP_R, GRIP_HALF, 0], pos=[0, 0, GRIP_Z], mass=0.05,
+                        condim=4, friction=[1.0, 0.01, 0.001], rgba=white)
+        # the trigger: the type's second design object (a 6 x 10 x 20 mm plate facing the index pad, at
+        # its place relative to the grip) at the foot of a lever that hangs from a hinge in the head;
+        # the index pushes the plate back along bottle -x (palm -x) as it curls to the contract
+        t = self.trigger_layout()
+        plate = t["plate"]
+        hinge = plate + np.array([0.0, 0.0, LEVER])
+        head_z = hinge[2] + 0.006
+        bottle.add_geom(name="bottle_head", type=BOX, size=[0.045, (plate[1] + 0.032) / 2, 0.015],
+                        pos=[0.02, (plate[1] - 0.008) / 2, head_z + 0.015], mass=0.04, rgba=white)
+        # a slim neck from the grip up to the head, set back from the index's curl
+        grip_top = GRIP_Z + GRIP_HALF
+        bottle.add_geom(name="bottle_neck", type=CYL, size=[0.007, (head_z - grip_top) / 2 + 0.002, 0],
+                        pos=[-0.012, 0, (head_z + grip_top) / 2], mass=0.01, rgba=white)
+        bottle.add_site(name="nozzle", pos=[0.065, plate[1] / 2, head_z + 0.02], size=[0.004, 0, 0])
+        trigger = bottle.add_body(name="trigger", pos=hinge)
+        # the hinge runs along the plate's length (bottle y): the plate swings back towards the grip;
+        # a preloaded spring holds it against its front stop
         trigger.add_joint(name="trigger_hinge", type=mujoco.mjtJoint.mjJNT_HINGE, axis=[0, 1, 0],
-                          range=[0.0, TRAVEL], stiffness=0.3, springref=0.0, damping=0.005)
-        trigger.add_geom(name="trigger_lever", type=mujoco.mjtGeom.mjGEOM_BOX, size=[0.006, 0.01, 0.03],
-                         pos=[0.0, 0, -0.03], mass=0.01, rgba=[0.9, 0.3, 0.2, 1], condim=4)
+                          limited=mujoco.mjtLimited.mjLIMITED_TRUE, range=[0.0, TRAVEL], stiffness=SPRING,
+                          springref=-0.1, damping=0.002, solref_limit=[0.004, 1.0])
+        # the plate runs 12 mm further towards the grip than the design box: the index pad meets
+        # it on its inner part, not on the box's corner
+        half = t["half"] + np.array([0.0, WIDEN / 2, 0.0])
+        side = np.array([0.0, -WIDEN / 2, 0.0])
+        trigger.add_geom(name="trigger_lever", type=BOX, size=[half[0], half[1], LEVER / 2], pos=side + [0, 0, -LEVER / 2],
+                         mass=0.005, rgba=[0.9, 0.3, 0.2, 1], contype=0, conaffinity=0)
+        trigger.add_geom(name="trigger_plate", type=BOX, size=half, pos=side + [0, 0, -LEVER], mass=0.005,
+                         rgba=[0.9, 0.3, 0.2, 1], condim=4)
+        self._hinge = hinge
+
+    @staticmethod
+    def trigger_layout() -> dict[str, np.ndarray]:
+        """The trigger plate's centre and half sizes in the bottle frame (from the type's design box)."""
+        box = design_object(TYPE, "right", 1)
+        plate = _in_bottle(np.array(design_pose(TYPE, "right", 1).pos))
+        # palm (x, y, z) sizes in the bottle frame (x, -z, y)
+        half = np.array([box.size[0], box.size[2], box.size[1]])
+        return {"plate": plate, "half": half}
+
+    def _pose(self, pos: np.ndarray) -> Pose:
+        return Pose(pos, [1, 0, 0, 0])  # nozzle along +x, away from the robot
 
     def reset(self, model: mujoco.MjModel, data: mujoco.MjData, rng: np.random.Generator) -> None:
-        pos = np.array([0.50, -0.22, TABLE_Z + 0.09])
+        pos = np.array([0.50, -0.20, TABLE_Z - BASE_Z])
         pos[:2] += rng.uniform(-0.01, 0.01, 2)
         self.layout["bottle"] = pos
-        set_free_pose(model, data, "bottle", pos, [0, 0, 0, 1])  # nozzle towards -x (the robot side)
+        set_free_pose(model, data, "bottle", pos)
+        data.qpos[model.joint("trigger_hinge").qposadr[0]] = 0.0
 
     def success(self, model: mujoco.MjModel, data: mujoco.MjData) -> bool:
         return hinge_angle(model, data, "trigger_hinge") >= PULLED
 
     def solution(self) -> list[Phase]:
-        b = self.layout["bottle"]
-        off = grasp_offset("right")
+        bottle = self._pose(self.layout["bottle"])
+        palm = grasp_palm(bottle.compose(GRIP_T_BOTTLE.inverse()), TYPE, "right", 0)
+        up = moved(palm, [0.0, 0.0, 0.1])
+        grip = HandGoal(TYPE, 1.0, {"index": 0.0})
         return [
-            Phase("above bottle", 2.0, {"right": palm_down(b - off + np.array([0, 0, 0.25]))},
-                  {"right": HandGoal("trigger_grasp", 0.0)}),
-            Phase("descend", 1.5, {"right": palm_down(b - off + np.array([0, 0, 0.16]))}),
-            Phase("pull trigger", 1.5, {}, {"right": HandGoal("trigger_grasp", 1.0)}),
+            Phase("behind the bottle", 2.0, {"right": backed_off(palm, 0.1)}, {"right": HandGoal(TYPE, 0.0)}),
+            Phase("hand around the grip", 1.5, {"right": palm}),
+            Phase("grip (middle, ring, thumb)", 1.0, {}, {"right": grip}),
+            Phase("lift", 1.5, {"right": up}),
+            Phase("pull the trigger (index)", 1.0, {}, {"right": HandGoal(TYPE, 1.0)}),
+            Phase("hold", 0.5, {}),
         ]
+

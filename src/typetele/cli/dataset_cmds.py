@@ -1,0 +1,48 @@
+"""``typetele dataset ...``: inspect recorded datasets and make videos of their episodes."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import typer
+
+from typetele.cli.common import print_json, wrap_errors
+
+app = typer.Typer(no_args_is_help=True)
+
+
+@app.command("info")
+@wrap_errors
+def info(
+    path: Path = typer.Argument(..., help="A dataset store (a .zarr folder)."),
+    json_output: bool = typer.Option(False, "--json", help="End with one JSON line of the summary."),
+) -> None:
+    """Episodes, frames, arrays and metadata of a dataset."""
+    from typetele.record.reader import DatasetReader
+
+    summary = DatasetReader(path).info()
+    meta = summary["metadata"]
+    typer.echo(f"{summary['path']}: {summary['num_episodes']} episodes, {summary['num_frames']} frames, "
+               f"{summary['disk_mb']} MB, {meta['fps']} fps, library {meta.get('library_version')}")
+    typer.echo(f"type ids: {', '.join(meta.get('type_ids', [])) or '(none)'}")
+    for name, array in summary["arrays"].items():
+        typer.echo(f"  data/{name:<12} {tuple(array['shape'])} {array['dtype']}")
+    for episode in summary["episodes"]:
+        typer.echo(f"  episode {episode['index']:>3}: {episode['frames']:>6} frames, {episode['duration_s']:.2f} s")
+    if json_output:
+        print_json(summary)
+
+
+@app.command("view")
+@wrap_errors
+def view(
+    path: Path = typer.Argument(..., help="A dataset store (a .zarr folder)."),
+    episode: int = typer.Option(0, "--episode", help="Episode index (negative counts from the end)."),
+    out: Path = typer.Option(..., "--out", help="The .mp4 file to write."),
+    fps: float | None = typer.Option(None, help="Video frame rate (default: the recording's)."),
+) -> None:
+    """Write one episode's RGB frames as an mp4 video."""
+    from typetele.record.video import write_episode_video
+
+    written = write_episode_video(path, episode, out, fps=fps)
+    typer.echo(f"wrote {written}")

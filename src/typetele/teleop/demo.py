@@ -1,0 +1,180 @@
+"""The demo: retrieve a task's plan, teleoperate it in simulation with the scripted operator, record it.
+
+For each episode the simulated scene is reset with the episode's seed, a scripted
+operator (seeded the same) follows the plan through a :class:`Session` on simulated
+time with type-guided mapping, and a :class:`~typetele.record.SimTimeRecorder`
+writes the episode to the dataset; afterwards each episode's RGB becomes an mp4.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from collections.abc import Callable
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Any
+
+from typetele.errors import TypeteleError
+
+DATASET_NAME = "dataset.zarr"
+
+
+@dataclass(frozen=True, kw_only=True)
+class DemoConfig:
+    """What the demo runs.
+
+    Attributes:
+        task: task name (:data:`typetele.sim.tasks.TASKS`).
+        episodes: how many episodes (seeds ``seed .. seed + episodes - 1``).
+        out: folder for the dataset, the videos and ``summary.json``.
+        seed: first seed (scene placement and operator).
+        fps: recording rate, frames per simulated second.
+        width, height: camera image size, px.
+        max_seconds: cut each episode after this many simulated seconds (``None``: when the
+            operator is done, at most 1.5 x the task's time limit).
+        backend: retrieval backend (``offline`` needs no network).
+        video: write an mp4 per episode.
+        fast_render: render without shadows and multisampling (see :class:`~typetele.teleop.rig.SimRig`).
+    """
+
+    task: str = "pick_place"
+    episodes: int = 1
+    out: Path = Path("typetele_demo")
+    seed: int = 0
+    fps: float = 15.0
+    width: int = 640
+    height: int = 480
+    max_seconds: float | None = None
+    backend: str = "offline"
+    video: bool = True
+    fast_render: bool = True
+
+    def __post_init__(self) -> None:
+        if self.episodes < 1:
+            raise TypeteleError(f"--episodes must be >= 1, got {self.episodes}")
+        if self.max_seconds is not None and not self.max_seconds > 0:
+            raise TypeteleError(f"--max-seconds must be > 0 s, got {self.max_seconds}")
+        if self.width % 2 or self.height % 2:
+            raise TypeteleError(f"camera size must be even for the video, got {self.width}x{self.height}")
+
+
+@dataclass
+class EpisodeResult:
+    """One episode's outcome (times in simulated seconds unless ``wall_s``)."""
+
+    episode: int | None
+    seed: int
+    success: bool
+    duration_s: float
+    frames: int
+    fps: float
+    wall_s: float
+    commands: list[str] = field(default_factory=list)
+    type_changes: list[str] = field(default_factory=list)
+    video: str | None = None
+
+
+@dataclass
+class DemoSummary:
+    task: str
+    plan: dict[str, Any]
+    dataset: str
+    episodes: list[EpisodeResult]
+    retrieval_s: float
+
+    @property
+    def success_rate(self) -> float:
+        return sum(e.success for e in self.episodes) / len(self.episodes)
+
+    def as_dict(self) -> dict[str, Any]:
+        fps = [e.fps for e in self.episodes if e.fps == e.fps]
+        return {
+            "task": self.task,
+            "success_rate": self.success_rate,
+            "successes": sum(e.success for e in self.episodes),
+            "episodes": [asdict(e) for e in self.episodes],
+            "recording_fps_min": min(fps) if fps else None,
+            "dataset": self.dataset,
+            "retrieval_s": round(self.retrieval_s, 2),
+            "plan": self.plan,
+        }
+
+
+def run_demo(config: DemoConfig, *, progress: Callable[[int, float, float], None] | None = None,
+             log: Callable[[str], None] | None = None) -> DemoSummary:
+    """Run the demo; ``progress(episode, sim_seconds_done, sim_seconds_total)`` is called now and then."""
+    from typetele.library import TypeLibrary
+    from typetele.record import EpisodeWriter, RecorderConfig, SimTimeRecorder, write_episode_video
+    from typetele.retrieval.backends import make_retriever
+    from typetele.sim.tasks import make_task
+    from typetele.teleop.rig import SimRig
+    from typetele.teleop.scripted_operator import ScriptedOperator
+    from typetele.teleop.session import Session, SessionConfig, type_mappers
+
+    say = log or (lambda text: None)
+    task = make_task(config.task)
+    library = TypeLibrary.load()
+    start = time.perf_counter()
+    retriever = make_retriever(config.backend, library)
+    retriever.load()
+    plan = retriever.retrieve(task.description)
+    retrieval_s = time.perf_counter() - start
+    say(f"plan for {task.description!r}: " + "; ".join(
+        f"step {i + 1}: left={s.left} right={s.right}" for i, s in enumerate(plan.steps)))
+    sim = SimRig(task, width=config.width, height=config.height, fast_render=config.fast_render)
+    out = Path(config.out)
+    out.mkdir(parents=True, exist_ok=True)
+    writer = EpisodeWriter(out / DATASET_NAME, fps=config.fps, rgb_shape=(config.height, config.width),
+                           metadata={"task": task.name, "plan": plan.as_dict(), "source": "typetele demo"})
+    recorder_config = RecorderConfig(fps=config.fps)
+    results: list[EpisodeResult] = []
+    try:
+        for k in range(config.episodes):
+            seed = config.seed + k
+            sim.reset(seed)
+            clock = lambda: sim.time  # noqa: E731
+            operator = ScriptedOperator(task.solution(), plan, library,
+                                        {s: sim.rig.world_T_palm(s) for s in ("left", "right")},
+                                        seed=seed, clock=clock)
+            limit = config.max_seconds or min(operator.duration_s, 1.5 * task.time_limit)
+            session = Session(
+                SessionConfig.simulated(record_fps=config.fps), rig=sim.rig, hand_input=operator.hand,
+                wrist_input=operator.wrist, mappers=type_mappers(library, operator.calibration, clock=clock),
+                plan=plan, library=library, command_sources=[operator],
+                recorder=lambda sources: SimTimeRecorder(writer, sources, recorder_config),
+            )
+            wall = time.perf_counter()
+            t0 = sim.time
+            session.start()
+            session.start_recording()
+            try:
+                while sim.time - t0 < limit - 1e-9 and not operator.done():
+                    session.run(max_ticks=50)
+                    if progress is not None:
+                        progress(k, min(sim.time - t0, limit), limit)
+                success = sim.success()
+                index = session.stop_recording(keep=True)
+            finally:
+                session.stop()
+            result = EpisodeResult(
+                episode=index, seed=seed, success=success, duration_s=round(sim.time - t0, 3),
+                frames=int(session.last_episode.get("frames", 0)), fps=round(session.recorded_fps(), 2),
+                wall_s=round(time.perf_counter() - wall, 2),
+                commands=[e.message for e in session.events if e.kind in ("next", "previous", "switch")],
+                type_changes=[f"{c.side}: {c.old} -> {c.new} ({c.reason})" for c in session.plan_runner.changes],
+            )
+            if config.video and index is not None:
+                path = out / "videos" / f"episode_{index:03d}.mp4"
+                write_episode_video(out / DATASET_NAME, index, path)
+                result.video = str(path)
+            results.append(result)
+            say(f"episode {k + 1}/{config.episodes} (seed {seed}): {'success' if success else 'failed'} "
+                f"in {result.duration_s:.1f} s simulated, {result.frames} frames at {result.fps} fps")
+    finally:
+        writer.close()
+        sim.close()
+    summary = DemoSummary(task=task.name, plan=plan.as_dict(), dataset=str(out / DATASET_NAME), episodes=results,
+                          retrieval_s=retrieval_s)
+    (out / "summary.json").write_text(json.dumps(summary.as_dict(), indent=2) + "\n", encoding="utf-8")
+    return summary

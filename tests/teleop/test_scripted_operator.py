@@ -1,0 +1,98 @@
+"""The scripted operator: seeded, varied between seeds, bounded, and it drives the mapper to the goals."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from typetele.devices.robot import Pose
+from typetele.mapping.interpolation import InterpolationMapper
+from typetele.retrieval.plan import build_plan
+from typetele.sim.constants import PALM_START_POS, TABLE_Z
+from typetele.sim.tasks import make_task
+from typetele.teleop.scripted_operator import OperatorConfig, ScriptedOperator
+
+START = {s: Pose(PALM_START_POS[s], [1, 0, 0, 0]) for s in ("left", "right")}
+
+
+def collect_store():
+    task = make_task("collect_store")
+    task.layout = {"doll": np.array([0.42, -0.18, TABLE_Z + 0.035]), "broom": np.array([0.62, -0.2, TABLE_Z + 0.012]),
+                   "basketball": np.array([0.42, -0.40, TABLE_Z + 0.09])}
+    return task
+
+
+@pytest.fixture(scope="module")
+def one_step_plan(library):
+    return build_plan("collect", "test", [("collect all", None, "soft_object_grasp")], library)
+
+
+def operator(task, plan, library, seed, **config):
+    return ScriptedOperator(task.solution(), plan, library, START, seed=seed, config=OperatorConfig(**config))
+
+
+def test_a_seed_gives_the_same_run_and_other_seeds_differ(library, one_step_plan):
+    task = collect_store()
+    a, b, c = (operator(task, one_step_plan, library, s) for s in (3, 3, 4))
+    times = np.linspace(0.0, a.duration_s, 40)
+    for t in times:
+        assert np.array_equal(a.hand_frame(t).tips, b.hand_frame(t).tips)
+        assert np.array_equal(a.wrist_frame(t).right.pos, b.wrist_frame(t).right.pos)
+    assert a.commands == b.commands and a.duration_s == b.duration_s
+    gap = max(np.linalg.norm(a.wrist_frame(t).right.pos - c.wrist_frame(t).right.pos) for t in times)
+    assert gap > 0.002, "another seed moves differently"
+    assert a.duration_s != c.duration_s
+
+
+def test_delays_and_noise_stay_in_their_bounds(library, one_step_plan):
+    task = collect_store()
+    config = OperatorConfig()
+    for seed in range(5):
+        op = operator(task, one_step_plan, library, seed)
+        low, high = config.reaction_s
+        assert all(low <= r <= high for r in op.reactions)
+        offsets = np.array(op.waypoint_offsets)
+        assert np.abs(offsets[:, :3]).max() <= 2.5 * config.waypoint_noise_m + 1e-12
+        assert np.abs(offsets[:, 3:]).max() <= 2.5 * config.waypoint_noise_rad + 1e-12
+        phases = task.solution()
+        scripted = sum(p.duration for p in phases)
+        assert scripted * config.slowness[0] <= op.duration_s - config.tail_s - sum(op.reactions) + 1e-9
+        assert op.duration_s - config.tail_s - sum(op.reactions) <= scripted * config.slowness[1] + 1e-9
+        # after each wrist move the wrist rests near the phase's target
+        for phase, (_, _t0, t1) in zip(phases, op.phase_times, strict=True):
+            if "right" in phase.wrist:
+                got = op.wrist_frame(t1).right.pos
+                bound = np.sqrt(3) * (2.5 * config.waypoint_noise_m + config.wrist_tremor_m)
+                assert np.linalg.norm(got - phase.wrist["right"].pos) <= bound + 1e-9
+
+
+def test_the_mapper_reaches_each_grasps_closure(library, one_step_plan):
+    task = collect_store()
+    op = operator(task, one_step_plan, library, 1, closure_noise=0.0, finger_tremor_m=0.0)
+    mapper = InterpolationMapper(library, op.calibration, hands={"right": "leap_right"}, type_id="soft_object_grasp")
+    phases = task.solution()
+    checked = 0
+    for phase, (_, _, t1) in zip(phases, op.phase_times, strict=True):
+        if "right" in phase.hand:
+            ratios = mapper.ratios(op.hand_frame(t1).tips)[1]
+            assert ratios == pytest.approx(np.full(5, phase.hand["right"].closure), abs=0.02)
+            checked += 1
+    assert checked >= 6
+
+
+def test_the_operator_corrects_the_plan_by_voice(library, one_step_plan):
+    task = collect_store()
+    from typetele.voice.grammar import CommandGrammar
+
+    grammar = CommandGrammar(library)
+    said = [c.text for c in operator(task, one_step_plan, library, 0).commands]
+    assert [grammar.parse(t).type_id for t in said] == ["small_diameter_wrap", "wide_span_grasp"]
+    assert all(grammar.parse(t).side == "right" for t in said)
+    three = build_plan("collect", "test", [("doll", None, "soft_object_grasp"), ("broom", None, "small_diameter_wrap"),
+                                           ("ball", None, "power_sphere_grasp")], library)
+    said = [c.text for c in operator(task, three, library, 0).commands]
+    assert said[:2] == ["next step", "next step"] and grammar.parse(said[2]).type_id == "wide_span_grasp"
+    assert len(said) == 3
+    op = operator(task, three, library, 0)
+    times = [c.time for c in op.commands]
+    assert times == sorted(times) and op.poll_commands() == []
