@@ -3,11 +3,8 @@ import pytest
 
 from typetele.devices import HandFrame, SyntheticHand, synthetic_stream
 from typetele.mapping import HandMapper
-from typetele.robots import load_hand
-
-pytest.importorskip("dex_retargeting")
-
 from typetele.mapping.retargeting import VectorRetargetingMapper, palm_R_wrist
+from typetele.robots import load_hand
 
 
 @pytest.fixture(scope="module")

@@ -10,10 +10,7 @@ from typetele.voice.grammar import CommandGrammar
 
 @pytest.fixture(scope="module")
 def grammar():
-    library = TypeLibrary.load()
-    if len(library) < 30:
-        pytest.skip("the built-in type library is not complete yet")
-    return CommandGrammar(library)
+    return CommandGrammar(TypeLibrary.load([]))
 
 
 @pytest.mark.parametrize(

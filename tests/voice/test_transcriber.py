@@ -57,10 +57,7 @@ def test_push_to_talk_loop(library_or_skip):
 def library_or_skip():
     from typetele.library import TypeLibrary
 
-    library = TypeLibrary.load()
-    if len(library) < 30:
-        pytest.skip("the built-in type library is not complete yet")
-    return library
+    return TypeLibrary.load([])
 
 
 @pytest.mark.slow
