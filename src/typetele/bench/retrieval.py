@@ -14,9 +14,10 @@ def run_retrieval_bench(eval_set: str | None = None, backend: str = "offline") -
     Load time (model and library embedding) is reported apart; the per-command time is the
     mean wall time of ``retrieve`` over the set after one warm-up command not in the set.
     """
+    from typetele.errors import TypeteleError
     from typetele.library import TypeLibrary
     from typetele.retrieval.backends import make_retriever
-    from typetele.retrieval.evaluation import judge, kinds_present, load_environments, summarise
+    from typetele.retrieval.evaluation import Verdict, judge, kinds_present, load_environments, summarise
 
     library = TypeLibrary.load()
     envs = load_environments(eval_set, library)
@@ -30,7 +31,15 @@ def run_retrieval_bench(eval_set: str | None = None, backend: str = "offline") -
     times: list[float] = []
     for env in envs:
         t0 = time.perf_counter()
-        plan = retriever.retrieve(env.command, objects=list(env.scene) or None)
+        try:
+            plan = retriever.retrieve(env.command, objects=list(env.scene) or None)
+        except TypeteleError as exc:  # a command the retriever cannot plan counts as a failed environment
+            times.append(time.perf_counter() - t0)
+            verdicts.append((env, Verdict(False, (f"retrieval failed: {exc}",))))
+            failures.append(
+                {"id": env.id, "command": env.command, "plan": None, "reasons": [f"retrieval failed: {exc}"]}
+            )
+            continue
         times.append(time.perf_counter() - t0)
         verdict = judge(plan, env)
         verdicts.append((env, verdict))

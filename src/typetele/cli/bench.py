@@ -57,7 +57,7 @@ def retrieval(
     if verbose:
         for failure in result["failures"]:
             typer.echo(f"FAIL {failure['id']}: {failure['command']}")
-            for step in failure["plan"]["steps"]:
+            for step in (failure["plan"] or {"steps": []})["steps"]:
                 typer.echo(f"    left={step['left']} right={step['right']}  {step['description']}")
             for reason in failure["reasons"]:
                 typer.echo(f"    ! {reason}")
