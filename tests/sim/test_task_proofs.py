@@ -11,14 +11,14 @@ from typetele.sim.scripted import ScriptedRunner
 from typetele.sim.tasks import make_task
 
 #: tasks whose scripted solution is proven; the others are still being worked on
-PROVEN = ("pick_place", "kettle")
+PROVEN = ("pick_place", "kettle", "spray", "handover", "two_objects", "pour_pan", "large_box", "collect_store")
 SEEDS = (0, 1)
 
 
 @pytest.mark.parametrize("name", PROVEN)
 def test_scripted_solution_completes_the_task(name):
     runner = ScriptedRunner(make_task(name))
-    for seed in SEEDS:
+    for seed in SEEDS:  # one runner for both seeds: a run must not depend on the one before
         result = runner.run(seed)
         assert result.success, f"{name} seed {seed} failed after phases {result.phases}"
         assert result.sim_time <= runner.task.time_limit

@@ -86,13 +86,18 @@ def test_the_operator_corrects_the_plan_by_voice(library, one_step_plan):
 
     grammar = CommandGrammar(library)
     said = [c.text for c in operator(task, one_step_plan, library, 0).commands]
-    assert [grammar.parse(t).type_id for t in said] == ["small_diameter_wrap", "wide_span_grasp"]
+    assert [grammar.parse(t).type_id for t in said] == ["small_diameter_wrap", "power_sphere_grasp"]
     assert all(grammar.parse(t).side == "right" for t in said)
+    # a plan whose types match the task's needs only "next step" between objects
     three = build_plan("collect", "test", [("doll", None, "soft_object_grasp"), ("broom", None, "small_diameter_wrap"),
                                            ("ball", None, "power_sphere_grasp")], library)
     said = [c.text for c in operator(task, three, library, 0).commands]
-    assert said[:2] == ["next step", "next step"] and grammar.parse(said[2]).type_id == "wide_span_grasp"
-    assert len(said) == 3
+    assert said == ["next step", "next step"]
+    # one wrong type in the plan is corrected by voice at that step
+    wrong = build_plan("collect", "test", [("doll", None, "soft_object_grasp"), ("broom", None, "small_diameter_wrap"),
+                                           ("ball", None, "wide_span_grasp")], library)
+    said = [c.text for c in operator(task, wrong, library, 0).commands]
+    assert said[:2] == ["next step", "next step"] and grammar.parse(said[2]).type_id == "power_sphere_grasp"
     op = operator(task, three, library, 0)
     times = [c.time for c in op.commands]
     assert times == sorted(times) and op.poll_commands() == []

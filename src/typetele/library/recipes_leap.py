@@ -118,7 +118,7 @@ add(
     "power_sphere_grasp",
     stretch=merge(fingers(0.05, 0.05, spread=0.25), THUMB_READY),
     closure=merge(fingers(1.6, 1.6, 1.3, spread=0.25), thumb(cmc=1.7, axl=0.2, mcp=0.7, ipl=0.9)),
-    objects=[ObjectRecipe(shape="sphere", size=(0.04,), size_class="large", pos=(0.03, -0.04, PALM_FRONT - 0.044))],
+    objects=[ObjectRecipe(shape="sphere", size=(0.034,), size_class="medium", pos=(0.03, -0.04, PALM_FRONT - 0.038))],
 )
 PINCH_POINT = (0.0, 0.0, -0.125)  # where the LEAP thumb and a curled index fingertip can meet
 add(
@@ -250,11 +250,13 @@ add(
 )
 add(
     "scissors_grasp",
+    # the loops open about 8 cm between thumb and index tips and close to 3 cm: a short,
+    # strong stroke rather than a whole-hand sweep
     stretch=merge(
-        finger("if", 0.5, 0.0, 0.3),
+        finger("if", 0.95, 0.0, 0.7, 0.3),
         finger("mf", 0.8, 0.0, 0.6, 0.4),
         finger("rf", **CURLED),
-        thumb(cmc=0.9, axl=0.0, mcp=0.0, ipl=0.0),
+        thumb(cmc=1.1, axl=0.0, mcp=0.2, ipl=0.0),
     ),
     closure=merge(finger("if", 1.2, 0.0, 0.7, 0.4), finger("mf", 0.8, 0.0, 0.6, 0.4), finger("rf", **CURLED)),
     reach={"thumb": 0},

@@ -203,8 +203,11 @@ def _library() -> TypeLibrary:
     return TypeLibrary.load()
 
 
-def design_object(type_id: str, side: Side, index: int = 0):  # noqa: ANN201 (the library's RepresentativeObject)
-    """Design object ``index`` of ``type_id`` for the ``side`` hand's role, as the library gives it (right palm frame)."""
+def design_object(type_id: str, side: Side, index: int = 0):  # the library's RepresentativeObject
+    """Design object ``index`` of ``type_id`` for the ``side`` hand's role, as the library gives it.
+
+    Its ``pos``/``quat`` are in the right palm frame (see :func:`design_pose` for the left hand's).
+    """
     kind = _library().get(type_id)
     role = kind.role_for(side) if side in kind.hand_roles else next(iter(kind.roles.values()))
     return role.objects[index]

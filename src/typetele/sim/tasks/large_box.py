@@ -1,10 +1,20 @@
-"""Task 8, open a large box: the left hand lifts the hinged lid, the right hand takes out the item inside."""
+"""Task 8, open a large box: the left hand swings the hinged lid open, the right hand takes out the item inside.
+
+The lid is hinged at the box's far edge and overhangs its front wall by a lip. The
+left hand hooks (``hook_pull``) the curled index and middle fingertips under the lip
+from the front, palm facing the box and fingers down, then carries the lid up on
+an arc about the hinge (the wrist turns with the lid, so the hook keeps its hold);
+past the vertical the lid falls open onto its stop (115 degrees, like a lid on its
+hinge strap), and the right hand lifts the ball out with ``power_sphere_grasp``.
+The box is fixed; the ball's place in it is jittered by the seed.
+"""
 
 from __future__ import annotations
 
 import mujoco
 import numpy as np
 
+from typetele.devices.robot import Pose
 from typetele.sim.constants import TABLE_Z
 from typetele.sim.tasks.base import (
     HandGoal,
@@ -14,74 +24,83 @@ from typetele.sim.tasks.base import (
     add_free_body,
     body_pos,
     body_subtree_geoms,
-    grasp_offset,
+    frame,
+    grasp_and_place,
     hinge_angle,
-    palm_down,
+    moved,
+    rotated,
     set_free_pose,
     touching,
 )
 
-BOX_POS = np.array([0.55, 0.0, TABLE_Z])
-INNER = np.array([0.2, 0.16, 0.11])  # m, inner half sizes: a 40 x 32 x 22 cm box
-OPEN = np.radians(60)
+BOX_POS = np.array([0.50, 0.0, TABLE_Z])
+INNER = np.array([0.16, 0.15, 0.08])  # m, inner half sizes: a 32 x 30 x 16 cm box
+WALL = 0.01  # m
+LIP = 0.03  # m, how far the lid overhangs the front wall
+LID_T = 0.01  # m, lid thickness
+LID_MASS = 0.3  # kg, corrugated board
+OPEN = np.radians(60)  # success: the lid is open past this
+SWING = np.radians(72)  # the arc the left wrist follows about the hinge (the lid goes on past vertical)
+TOP = TABLE_Z + WALL + 2 * INNER[2]  # z of the walls' top (the lid's underside)
+HINGE = np.array([BOX_POS[0] + INNER[0] + WALL, 0.0, TOP])
+LID_FRONT = BOX_POS[0] - INNER[0] - WALL - LIP  # x of the lip's edge
+BALL_R = 0.035  # m
+BALL_SHIFT = np.array([0.01, 0.0, -0.004])  # the ball against power_sphere_grasp's 4 cm design sphere
+HOOK = "hook_pull"
+HOOK_CLOSURE = 0.7
+#: palm position relative to the lip's front-bottom edge (world, m) for the hook: the curled
+#: fingertips (at HOOK_CLOSURE about 8.5 cm in front of the palm and 4.5 cm below it) sit under the lip
+HOOK_OFFSET = np.array([-0.075, 0.0, 0.035])
 
 
 class LargeBox(Task):
     name = "large_box"
     title = "Open a Large Box"
     description = "Open the lid of the large box with the left hand, then pick up the item inside with the right."
-    type_ids = {"left": ("wide_span_grasp",), "right": ("power_sphere_grasp",)}  # noqa: RUF012
-    time_limit = 16.0
+    type_ids = {"left": (HOOK,), "right": ("power_sphere_grasp",)}  # noqa: RUF012
+    time_limit = 20.0
 
     def build(self, spec: mujoco.MjSpec) -> None:
-        add_basket(spec, "box", BOX_POS, INNER, wall=0.01, rgba=(0.75, 0.6, 0.4, 1))
-        top = 0.01 + 2 * INNER[2]
-        # the hinge is at the far edge
-        lid = spec.worldbody.add_body(name="lid", pos=BOX_POS + np.array([INNER[0] + 0.01, 0, top]))
-        lid.add_joint(name="lid_hinge", type=mujoco.mjtJoint.mjJNT_HINGE, axis=[0, -1, 0], range=[0, 2.0],
-                      damping=0.05)
-        lid.add_geom(name="lid_panel", type=mujoco.mjtGeom.mjGEOM_BOX, size=[INNER[0] + 0.01, INNER[1] + 0.01, 0.005],
-                     pos=[-(INNER[0] + 0.01), 0, 0.005], mass=0.5, rgba=[0.8, 0.65, 0.45, 1])
-        lid.add_geom(name="lid_tab", type=mujoco.mjtGeom.mjGEOM_BOX, size=[0.015, 0.05, 0.012],
-                     pos=[-2 * (INNER[0] + 0.01) - 0.01, 0, 0.0], mass=0.02, rgba=[0.6, 0.45, 0.3, 1], condim=4)
+        add_basket(spec, "box", BOX_POS, INNER, wall=WALL, rgba=(0.75, 0.6, 0.4, 1))
+        length = HINGE[0] - LID_FRONT
+        lid = spec.worldbody.add_body(name="lid", pos=HINGE)
+        lid.add_joint(name="lid_hinge", type=mujoco.mjtJoint.mjJNT_HINGE, axis=[0, 1, 0], range=[0, 2.0],
+                      damping=0.05, limited=mujoco.mjtLimited.mjLIMITED_TRUE)
+        lid.add_geom(name="lid_panel", type=mujoco.mjtGeom.mjGEOM_BOX,
+                     size=[length / 2, INNER[1] + WALL + 0.005, LID_T / 2], pos=[-length / 2, 0, LID_T / 2],
+                     mass=LID_MASS, rgba=[0.8, 0.65, 0.45, 1], condim=4, friction=[1.0, 0.01, 0.001])
         item = add_free_body(spec, "item")
-        item.add_geom(type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[0.035, 0, 0], mass=0.1, rgba=[0.2, 0.7, 0.35, 1],
-                      condim=4)
+        item.add_geom(type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[BALL_R, 0, 0], mass=0.08, rgba=[0.2, 0.7, 0.35, 1],
+                      condim=4, friction=[0.9, 0.01, 0.001])
 
     def reset(self, model: mujoco.MjModel, data: mujoco.MjData, rng: np.random.Generator) -> None:
-        pos = BOX_POS + np.array([0, -0.06, 0.01 + 0.035])
+        pos = BOX_POS + np.array([0.03, -0.04, WALL + BALL_R])
         pos[:2] += rng.uniform(-0.01, 0.01, 2)
         self.layout["item"] = pos
         set_free_pose(model, data, "item", pos)
         self._right = body_subtree_geoms(model, "right/hand_")
 
     def success(self, model: mujoco.MjModel, data: mujoco.MjData) -> bool:
-        top = BOX_POS[2] + 0.01 + 2 * INNER[2]
-        return (hinge_angle(model, data, "lid_hinge") > OPEN and body_pos(model, data, "item")[2] > top + 0.03
+        return (hinge_angle(model, data, "lid_hinge") > OPEN and body_pos(model, data, "item")[2] > TOP + 0.03
                 and touching(model, data, "item", self._right))
 
     def solution(self) -> list[Phase]:
-        top = BOX_POS[2] + 0.01 + 2 * INNER[2]
-        tab = np.array([BOX_POS[0] - INNER[0] - 0.03, 0.05, top])
-        off_l = grasp_offset("left")
-        hinge = BOX_POS[0] + INNER[0]
-        item = self.layout["item"]
+        # the hook: palm facing the box (+x), fingers pointing down
+        hook = frame(x=[0, 0, -1], z=[-1, 0, 0], pos=np.array([LID_FRONT, 0.07, TOP]) + HOOK_OFFSET)
+        below = moved(hook, [0, 0, -0.03])
+        swung = rotated(hook, [0, SWING, 0], about=HINGE)
+        mid = rotated(hook, [0, SWING / 2, 0], about=HINGE)
+        t = "power_sphere_grasp"
+        pick = grasp_and_place("right", Pose(self.layout["item"], [1, 0, 0, 0]), t, shift=BALL_SHIFT,
+                               approach=HandGoal(t, 0.3, {"thumb": 0.9}), back_off=0.2, lift=0.25,
+                               prefix="right: ")
         return [
-            Phase("left under lid tab", 2.5, {"left": palm_down(tab - off_l + np.array([-0.03, 0, 0.0]))},
-                  {"left": HandGoal("wide_span_grasp", 0.3)}),
-            Phase("left lift lid", 2.5, {"left": palm_down(np.array([hinge - 0.15, 0.05, top + 0.3]) - off_l)}),
-            Phase("left push over", 2.0, {"left": palm_down(np.array([hinge + 0.05, 0.08, top + 0.35]) - off_l)}),
-            *_pick(item, top),
+            Phase("left in front of the lid, fingers down", 2.5, {"left": moved(below, [-0.04, 0, 0.0])},
+                  {"left": HandGoal(HOOK, 0.0)}),
+            Phase("left below the lip", 1.0, {"left": below}),
+            Phase("hook the fingertips under the lip", 1.0, {}, {"left": HandGoal(HOOK, HOOK_CLOSURE)}),
+            Phase("left takes up the lid", 0.8, {"left": hook}),
+            Phase("lid up (arc about the hinge)", 2.0, {"left": mid}),
+            Phase("lid over the top: it falls open", 2.0, {"left": swung}),
+            *pick,
         ]
-
-
-def _pick(item: np.ndarray, top: float) -> list[Phase]:
-    off = grasp_offset("right")
-    t = "power_sphere_grasp"
-    return [
-        Phase("right above item", 2.0, {"right": palm_down(item - off + np.array([0, 0, 0.3]))},
-              {"right": HandGoal(t, 0.0)}),
-        Phase("right descend", 1.5, {"right": palm_down(item - off + np.array([0, 0, 0.06]))}),
-        Phase("right grasp", 1.0, {}, {"right": HandGoal(t, 1.0)}),
-        Phase("right lift out", 2.0, {"right": palm_down(np.r_[item[:2] - off[:2], top + 0.15])}),
-    ]

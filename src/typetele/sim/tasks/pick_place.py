@@ -22,8 +22,8 @@ from typetele.sim.tasks.base import (
 BALL_R = 0.033  # m, ITF tennis ball
 BASKET = np.array([0.46, 0.02, TABLE_Z])
 BASKET_INNER = np.array([0.11, 0.11, 0.06])
-#: where the ball sits relative to power_sphere_grasp's 4 cm design sphere, palm frame, m
-BALL_SHIFT = np.array([0.015, 0.0, -0.006])
+#: where the ball sits relative to power_sphere_grasp's 3.4 cm design sphere, palm frame, m
+BALL_SHIFT = np.array([0.005, 0.0, 0.0])
 
 
 class PickPlace(Task):
@@ -50,8 +50,8 @@ class PickPlace(Task):
         return in_box(body_pos(model, data, "ball"), centre, BASKET_INNER)
 
     def solution(self) -> list[Phase]:
-        # palm down over the ball; the ball is 7 mm smaller than the design sphere, so it sits
-        # deeper towards the fingertips; the thumb comes in mostly closed so it clears the table
+        # palm down over the ball, which is about the design sphere's size; the thumb comes in
+        # mostly closed so it clears the table
         t = "power_sphere_grasp"
         return grasp_and_place("right", Pose(self.layout["ball"], [1, 0, 0, 0]), t, shift=BALL_SHIFT,
                                approach=HandGoal(t, 0.3, {"thumb": 0.9}), place=BASKET + np.array([0, 0, 0.09]))

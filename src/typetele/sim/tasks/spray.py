@@ -1,10 +1,13 @@
 """Task 6, spray water: grasp the spray bottle by its grip and pull its trigger (a sprung hinge) through its travel.
 
 The bottle is shaped around ``trigger_grasp``'s design objects: the grip is the
-type's 1.6 cm cylinder (held by middle, ring and thumb), and the trigger lever
-hangs where the type puts its index finger, hinged so that the index's curl from
-the stretch to the contract posture pulls it through its travel. Bottle frame:
-z up along the grip, x towards the nozzle; origin at the grip's design centre.
+type's cylinder (1.8 cm radius, 2 mm over the design's so the middle-ring-thumb wrap
+squeezes it), and the trigger plate sits where the type's second design object (the
+trigger, ``travel`` 12 mm) sits relative to the grip, at the foot of a lever hinged
+in the head. The index rests on it early in its curl; the contract pushes it back
+past its 10 mm travel (the back stop) against a return spring. Bottle frame: z up
+along the grip, x towards the nozzle; origin at the grip's design centre. A 0.6 l
+sprayer, half full (0.4 kg).
 """
 
 from __future__ import annotations
@@ -35,7 +38,7 @@ LEVER = 0.03  # m, hinge to the trigger plate's centre
 #: contract pulls it (the type's design ``travel``), so a full curl pulls it past its travel
 TRAVEL = 0.010 / LEVER
 PULLED = 0.9 * TRAVEL  # success threshold
-WIDEN = 0.024  # m, the plate's extension towards the grip
+WIDEN = 0.030  # m, the plate's extension towards the grip
 SPRING = 0.2  # N m / rad, return spring (preloaded by 0.1 rad): ~3 N at the plate when pulled
 GRIP_R, GRIP_HALF = 0.018, 0.065  # m, the grip (2 mm over the type's design cylinder: the wrap squeezes it)
 GRIP_Z = -0.007  # m, grip centre in the bottle frame (its top 1.3 cm past the design cylinder's, for the thumb)
@@ -86,13 +89,14 @@ class Spray(Task):
         trigger.add_joint(name="trigger_hinge", type=mujoco.mjtJoint.mjJNT_HINGE, axis=[0, 1, 0],
                           limited=mujoco.mjtLimited.mjLIMITED_TRUE, range=[0.0, TRAVEL], stiffness=SPRING,
                           springref=-0.1, damping=0.002, solref_limit=[0.004, 1.0])
-        # the plate runs 12 mm further towards the grip than the design box: the index pad meets
-        # it on its inner part, not on the box's corner
+        # the plate runs WIDEN further towards the grip than the design box: the index pad meets
+        # its face, not the box's corner
         half = t["half"] + np.array([0.0, WIDEN / 2, 0.0])
         side = np.array([0.0, -WIDEN / 2, 0.0])
-        trigger.add_geom(name="trigger_lever", type=BOX, size=[half[0], half[1], LEVER / 2], pos=side + [0, 0, -LEVER / 2],
-                         mass=0.005, rgba=[0.9, 0.3, 0.2, 1], contype=0, conaffinity=0)
-        trigger.add_geom(name="trigger_plate", type=BOX, size=half, pos=side + [0, 0, -LEVER], mass=0.005,
+        trigger.add_geom(name="trigger_lever", type=BOX, size=[half[0], half[1], LEVER / 2],
+                         pos=side + np.array([0, 0, -LEVER / 2]), mass=0.005, rgba=[0.9, 0.3, 0.2, 1], contype=0,
+                         conaffinity=0)
+        trigger.add_geom(name="trigger_plate", type=BOX, size=half, pos=side + np.array([0, 0, -LEVER]), mass=0.005,
                          rgba=[0.9, 0.3, 0.2, 1], condim=4)
         self._hinge = hinge
 
