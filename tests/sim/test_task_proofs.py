@@ -11,7 +11,8 @@ from typetele.sim.scripted import ScriptedRunner
 from typetele.sim.tasks import make_task
 
 #: tasks whose scripted solution is proven; the others are still being worked on
-PROVEN = ("pick_place", "kettle", "spray", "handover", "two_objects", "pour_pan", "large_box", "collect_store")
+PROVEN = ("pick_place", "kettle", "spray", "handover", "two_objects", "pour_pan", "large_box", "collect_store",
+          "scissors")
 SEEDS = (0, 1)
 
 

@@ -5,15 +5,18 @@ and index tips each sit in a finger loop (a closed ring, so they carry the
 handles both ways), and the pivot is where the two fingertip paths from stretch
 to contract are arcs about one point (the perpendicular bisectors of the two
 chords meet). The handles are 4-5 cm long and the blades point away from the
-handles, along the line where they meet. The blades' closed stop is reached just
-before the contract, so a full contract presses them shut.
+handles, along the line where they meet. The blades' closed stop is reached
+``DELTA`` per handle before the contract, so the rest of the fingers' travel
+presses them shut (it also shifts the closed tool in the hand, by
+``CLOSED_IN_DESIGN``, measured in the sim).
 
-The scissors lie open on a stand (a 70 g tool on a smooth top). The hand puts its
-thumb and index into the loops from above, slides the scissors forward until the
-strip (a 2 g paper strip standing upright in a slotted clip beyond the stand's
-edge) lies between the open blades, and closes them. Cutting is not simulated: the
-blades do not collide with the strip. Success: the blades are closed and the line
-where they meet crosses the strip.
+The scissors lie open on a stand (a light tool on a smooth top) with the strip (a
+2 g paper strip standing upright in a slotted clip beyond the stand's edge)
+already between the open blades; they are laid so that, closed in the hand, their
+meeting line crosses the strip (the seed shifts them along that line). The hand
+puts its thumb and index into the loops from above and closes them. Cutting is
+not simulated: the blades do not collide with the strip. Success: the blades are
+closed and the line where they meet crosses the strip.
 
 Frames: ``S`` = the scissors' root body (lower blade, thumb loop): origin at the
 pivot on the stand's top, z up along the hinge, x along the closed blades.
@@ -24,7 +27,7 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 
-from typetele.control.rotations import quat_from_rotvec
+from typetele.control.rotations import quat_from_rotvec, rotate
 from typetele.devices.robot import Pose
 from typetele.sim.constants import TABLE_Z
 from typetele.sim.tasks.base import (
@@ -48,7 +51,8 @@ TIPS = {
     "index": np.array([[-0.0016, 0.0006, -0.1384], [-0.0210, 0.0006, -0.1359], [-0.0395, 0.0006, -0.1302]]),
 }
 STAND_BELOW_PALM = 0.163  # m, the stand's top below the palm (the thumb's lowest link clears it)
-DELTA = 0.05  # rad, each handle stops this short of the contract when the blades meet
+DELTA = 0.3  # rad, each handle stops this short of the contract when the blades meet
+LOOP_HALF_R, LOOP_HALF_T = 0.015, 0.016  # m, the loops' inner half sizes (radial, tangential)
 BLADE_LEN = 0.075  # m
 CLOSED_ANGLE = 0.06  # rad, below this the blades have met
 STRIP_HALF = np.array([0.0004, 0.010, 0.045])  # m, a 2 cm x 9 cm paper strip (0.8 mm card)
@@ -57,7 +61,11 @@ STRIP_Z = 0.005  # m, strip centre above the stand top (it runs from 4 cm below 
 STAND_TOP = TABLE_Z + 0.10  # m
 CUT_PIVOT = np.array([0.45, 0.14])  # m, world x-y of the pivot at the cut
 CUT_DIR = np.deg2rad(-75.0)  # rad, world yaw of the closed blades at the cut (towards the robot's middle)
-START_BACK = 0.03  # m, the scissors start this far back from the cut along the blades
+#: Where the closed scissors end up in the hand, measured in the sim: S at the closure relative to the
+#: design's meeting-line frame (x, y in m, yaw in rad). The blades close DELTA before the contract, so
+#: the rest of the fingers' travel presses them shut and shifts the closed tool towards the thumb.
+CLOSED_IN_DESIGN = (0.0007, -0.0111, -0.204)
+START_JITTER = 0.008  # m, the scissors start this far either way along the blades from the cut
 
 
 def _angle(v: np.ndarray) -> float:
@@ -97,7 +105,7 @@ def _yaw(a: float) -> np.ndarray:
 
 def _loop(body: mujoco.MjsBody, centre: np.ndarray, direction: float, height: float, rgba: list[float]) -> None:
     """A closed finger loop (four walls on the stand) around ``centre`` (x-y in the body), radial ``direction``."""
-    half_r, half_t, wall = 0.015, 0.012, 0.003  # m, inner half sizes (radial, tangential), wall half thickness
+    half_r, half_t, wall = LOOP_HALF_R, LOOP_HALF_T, 0.003  # m, wall: the walls' half thickness
     c, s = np.cos(direction), np.sin(direction)
     radial, tangent = np.array([c, s]), np.array([-s, c])
     quat = _yaw(direction)
@@ -112,7 +120,7 @@ def _loop(body: mujoco.MjsBody, centre: np.ndarray, direction: float, height: fl
 
 def _handle(body: mujoco.MjsBody, direction: float, radius: float, z: float, rgba: list[float]) -> None:
     """The bar from the pivot to the loop."""
-    length = radius - 0.015
+    length = radius - LOOP_HALF_R
     c, s = np.cos(direction), np.sin(direction)
     body.add_geom(type=BOX, size=[length / 2, 0.004, 0.003], pos=[c * length / 2, s * length / 2, z],
                   quat=_yaw(direction), mass=0.006, rgba=rgba)
@@ -143,11 +151,12 @@ class Scissors(Task):
                        pos=[BLADE_LEN / 2, 0, 0.0036], mass=0.01, rgba=steel)
         _handle(upper, bi, float(G["r_i"]), 0.0075, grip)
         _loop(upper, float(G["r_i"]) * np.array([np.cos(bi), np.sin(bi)]), bi, 0.03, grip)
-        # the stand: a smooth block whose front edge lies just past the pivot at the cut
+        # the stand: a smooth block whose front edge lies just past the pivot at the cut (priority: its
+        # friction, not the scissors' default, holds for their contacts)
         stand = spec.worldbody.add_body(name="scissors_stand", pos=[*CUT_PIVOT, TABLE_Z], quat=_yaw(CUT_DIR))
         h = STAND_TOP - TABLE_Z
         stand.add_geom(name="stand_block", type=BOX, size=[0.07, 0.08, h / 2], pos=[-0.055, 0, h / 2],
-                       friction=[0.3, 0.005, 0.0001], rgba=[0.3, 0.32, 0.35, 1])
+                       friction=[0.3, 0.005, 0.0001], priority=1, rgba=[0.3, 0.32, 0.35, 1])
         # the clip: a post and a slot that holds the strip upright, well below the blades
         clip = spec.worldbody.add_body(name="clip", pos=[*CUT_PIVOT, TABLE_Z], quat=_yaw(CUT_DIR))
         floor = STAND_TOP + STRIP_Z - STRIP_HALF[2]
@@ -169,18 +178,19 @@ class Scissors(Task):
         paper.add_geom(name="paper_strip", type=BOX, size=STRIP_HALF, mass=0.002, rgba=[0.97, 0.97, 0.95, 1],
                        contype=2, conaffinity=2, condim=4)
 
-    def cut_pose(self) -> Pose:
-        """World pose of S at the cut: pivot on the stand's top, blades along ``CUT_DIR``."""
-        return Pose(np.array([*CUT_PIVOT, STAND_TOP]), _yaw(CUT_DIR))
-
     def reset(self, model: mujoco.MjModel, data: mujoco.MjData, rng: np.random.Generator) -> None:
         d = np.array([np.cos(CUT_DIR), np.sin(CUT_DIR)])
-        pivot = CUT_PIVOT - START_BACK * d + rng.uniform(-0.008, 0.008, 2)
-        yaw = CUT_DIR + rng.uniform(-0.08, 0.08)  # the closed blades' direction
-        # the scissors lie open: the root (thumb side) turned from the meeting line as at the stretch
-        self.layout["scissors"] = np.array([*pivot, STAND_TOP, yaw])
-        set_free_pose(model, data, "scissors", np.array([*pivot, STAND_TOP + 0.0005]),
-                      _yaw(yaw + self._root_open_world()))
+        # where the closed blades should lie: across the strip, shifted along their meeting line
+        pivot = CUT_PIVOT + rng.uniform(-START_JITTER, START_JITTER) * d
+        cut = Pose(np.array([*pivot, STAND_TOP]), _yaw(CUT_DIR + rng.uniform(-0.05, 0.05)))
+        # the scissors lie open where the hand's loops are at the stretch, so that closing lands them there
+        x, y, yaw = CLOSED_IN_DESIGN
+        start = cut.compose(Pose(np.array([x, y, 0.0]), _yaw(yaw)).inverse())
+        sx = rotate(start.quat, np.array([1.0, 0.0, 0.0]))
+        start_yaw = float(np.arctan2(sx[1], sx[0]))  # the meeting line's direction at the start
+        self.layout["scissors"] = np.array([*start.pos[:2], STAND_TOP, start_yaw])
+        set_free_pose(model, data, "scissors", np.array([*start.pos[:2], STAND_TOP + 0.0005]),
+                      _yaw(start_yaw + self._root_open_world()))
         data.qpos[model.joint("scissors_hinge").qposadr[0]] = float(G["open"])
         strip = np.array([*(CUT_PIVOT + STRIP_AT * d), STAND_TOP + STRIP_Z])
         self.layout["strip"] = strip
@@ -217,12 +227,10 @@ class Scissors(Task):
     def solution(self) -> list[Phase]:
         x, y, z, yaw = self.layout["scissors"]
         start = self.palm_for(Pose(np.array([x, y, z]), _yaw(yaw)))
-        cut = self.palm_for(self.cut_pose())
         return [
             Phase("above the loops", 2.0, {"left": backed_off(start, 0.06), "right": PARK_RIGHT},
                   {"left": HandGoal(TYPE, 0.0)}),
             Phase("thumb and index into the loops", 1.2, {"left": start}),
-            Phase("slide the open blades around the strip", 2.0, {"left": cut}),
             Phase("close the blades (cut)", 1.5, {}, {"left": HandGoal(TYPE, 1.0)}),
             Phase("hold", 0.5, {}),
         ]
