@@ -22,6 +22,7 @@ from __future__ import annotations
 
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
+from typing import TypeVar
 
 import numpy as np
 import numpy.typing as npt
@@ -274,8 +275,11 @@ class ScriptedOperator:
         return out
 
 
-class OperatorHand:
-    """The operator's glove: a :class:`~typetele.devices.hand_input.HandInput`."""
+_Frame = TypeVar("_Frame")
+
+
+class _OperatorDevice:
+    """What the operator's glove and controllers share: one operator, started and stopped together."""
 
     def __init__(self, operator: ScriptedOperator) -> None:
         self.operator = operator
@@ -287,37 +291,31 @@ class OperatorHand:
     def stop(self) -> None:
         self.operator.stop()
 
-    def latest(self) -> HandFrame | None:
+    def _sample(self, build: Callable[..., _Frame]) -> _Frame | None:
+        """``build(elapsed, stamp=...)`` once the operator runs, else ``None``."""
         elapsed = self.operator.elapsed()
         if elapsed is None:
             return None
         self._frames += 1
-        return self.operator.hand_frame(elapsed, stamp=self.operator.clock())
+        return build(elapsed, stamp=self.operator.clock())
+
+
+class OperatorHand(_OperatorDevice):
+    """The operator's glove: a :class:`~typetele.devices.hand_input.HandInput`."""
+
+    def latest(self) -> HandFrame | None:
+        return self._sample(self.operator.hand_frame)
 
     def status(self) -> InputStatus:
         running = self.operator.started
         return InputStatus(frames=self._frames, dropped=0, age_s=0.0 if running else None, stale=not running)
 
 
-class OperatorWrist:
+class OperatorWrist(_OperatorDevice):
     """The operator's VR controllers: a :class:`~typetele.devices.wrist_input.WristInput` (world frame)."""
 
-    def __init__(self, operator: ScriptedOperator) -> None:
-        self.operator = operator
-        self._frames = 0
-
-    def start(self) -> None:
-        self.operator.start()
-
-    def stop(self) -> None:
-        self.operator.stop()
-
     def latest(self) -> WristFrame | None:
-        elapsed = self.operator.elapsed()
-        if elapsed is None:
-            return None
-        self._frames += 1
-        return self.operator.wrist_frame(elapsed, stamp=self.operator.clock())
+        return self._sample(self.operator.wrist_frame)
 
     def status(self) -> WristStatus:
         running = self.operator.started
