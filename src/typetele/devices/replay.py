@@ -22,6 +22,7 @@ import numpy as np
 
 from typetele.devices.errors import StreamFileError
 from typetele.devices.hand_input import N_FINGERS, HandFrame, InputStatus
+from typetele.devices.jsonl_stream import read_samples
 from typetele.robots.fingers import FINGERS, SIDES
 
 STREAM_FORMAT = "typetele.hand_stream"
@@ -90,38 +91,15 @@ def read_stream(path: Path | str) -> list[HandFrame]:
         StreamFileError: naming the file, the line and what is wrong.
     """
     source = str(path)
-    try:
-        lines = Path(path).read_text(encoding="utf-8").splitlines()
-    except OSError as exc:
-        raise StreamFileError(source, None, f"cannot be read: {exc}") from exc
-    if not lines:
-        raise StreamFileError(source, None, "empty file; expected a hand stream header line")
-    try:
-        header = json.loads(lines[0])
-    except json.JSONDecodeError:
-        header = None
-    if not isinstance(header, dict) or header.get("format") != STREAM_FORMAT:
-        raise StreamFileError(source, 1, f"not a hand stream: the first line must be {json.dumps(_header())}")
-    if header.get("version") != STREAM_VERSION:
-        raise StreamFileError(
-            source, 1, f"stream version {header.get('version')!r}; this reader knows {STREAM_VERSION}"
+    samples = read_samples(path, format_name=STREAM_FORMAT, version=STREAM_VERSION, kind="hand")
+    return [
+        HandFrame.from_hands(
+            float(entry["t"]),
+            left=_hand(entry.get("left"), source, number, "left"),
+            right=_hand(entry.get("right"), source, number, "right"),
         )
-    frames: list[HandFrame] = []
-    for number, text in enumerate(lines[1:], start=2):
-        if not text.strip():
-            continue
-        try:
-            entry = json.loads(text)
-        except json.JSONDecodeError as exc:
-            raise StreamFileError(source, number, f"not JSON: {exc.msg}") from None
-        if not isinstance(entry, dict) or not isinstance(entry.get("t"), (int, float)):
-            raise StreamFileError(source, number, "each sample needs a numeric 't' (s)")
-        left = _hand(entry.get("left"), source, number, "left")
-        right = _hand(entry.get("right"), source, number, "right")
-        frames.append(HandFrame.from_hands(float(entry["t"]), left=left, right=right))
-    if not frames:
-        raise StreamFileError(source, None, "the stream has a header but no samples")
-    return frames
+        for number, entry in samples
+    ]
 
 
 class ReplayInput:

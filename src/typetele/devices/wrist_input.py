@@ -28,6 +28,7 @@ import numpy as np
 import numpy.typing as npt
 
 from typetele.devices.errors import DeviceError, StreamFileError
+from typetele.devices.jsonl_stream import read_samples, stream_header
 from typetele.devices.robot import Pose
 
 FloatArray = npt.NDArray[np.float64]
@@ -249,7 +250,7 @@ def write_wrist_stream(path: Path | str, frames: Iterable[WristFrame]) -> Path:
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     with path.open("w", encoding="utf-8") as f:
-        f.write(json.dumps({"format": WRIST_STREAM_FORMAT, "version": WRIST_STREAM_VERSION}) + "\n")
+        f.write(json.dumps(stream_header(WRIST_STREAM_FORMAT, WRIST_STREAM_VERSION)) + "\n")
         for frame in frames:
             entry = {"t": frame.timestamp, "left": _pose_json(frame.left), "right": _pose_json(frame.right),
                      "buttons": {side: b.to_json() for side, b in frame.buttons.items()}}
@@ -264,38 +265,18 @@ def read_wrist_stream(path: Path | str) -> list[WristFrame]:
         StreamFileError: naming the file, the line and what is wrong.
     """
     source = str(path)
-    try:
-        lines = Path(path).read_text(encoding="utf-8").splitlines()
-    except OSError as exc:
-        raise StreamFileError(source, None, f"cannot be read: {exc}") from exc
-    try:
-        header = json.loads(lines[0]) if lines else None
-    except json.JSONDecodeError:
-        header = None
-    if not isinstance(header, dict) or header.get("format") != WRIST_STREAM_FORMAT:
-        raise StreamFileError(source, 1, f"not a wrist stream: the first line must be "
-                                         f'{{"format": "{WRIST_STREAM_FORMAT}", "version": {WRIST_STREAM_VERSION}}}')
-    if header.get("version") != WRIST_STREAM_VERSION:
-        raise StreamFileError(source, 1, f"version {header.get('version')!r}; this reader knows {WRIST_STREAM_VERSION}")
+    samples = read_samples(path, format_name=WRIST_STREAM_FORMAT, version=WRIST_STREAM_VERSION, kind="wrist")
     frames = []
-    for number, text in enumerate(lines[1:], start=2):
-        if not text.strip():
-            continue
-        try:
-            entry = json.loads(text)
-        except json.JSONDecodeError as exc:
-            raise StreamFileError(source, number, f"not JSON: {exc.msg}") from None
-        if not isinstance(entry, dict) or not isinstance(entry.get("t"), (int, float)):
-            raise StreamFileError(source, number, "each sample needs a numeric 't' (s)")
+    for number, entry in samples:
         buttons = entry.get("buttons") or {}
-        frames.append(WristFrame(
-            _parse_pose(entry.get("left"), source, number, "left"),
-            _parse_pose(entry.get("right"), source, number, "right"),
-            {side: _parse_buttons(buttons[side]) for side in SIDES if side in buttons},
-            timestamp=float(entry["t"]),
-        ))
-    if not frames:
-        raise StreamFileError(source, None, "the stream has a header but no samples")
+        frames.append(
+            WristFrame(
+                _parse_pose(entry.get("left"), source, number, "left"),
+                _parse_pose(entry.get("right"), source, number, "right"),
+                {side: _parse_buttons(buttons[side]) for side in SIDES if side in buttons},
+                timestamp=float(entry["t"]),
+            )
+        )
     return frames
 
 
