@@ -9,6 +9,15 @@ from typetele.cli.common import print_json, wrap_errors
 app = typer.Typer(no_args_is_help=True)
 
 
+def _report(result: dict, json_output: bool, *, number_format: str = "") -> None:
+    """One aligned line per figure, then (with ``--json``) the figures as one JSON line."""
+    for key, value in result.items():
+        shown = format(value, number_format) if number_format and isinstance(value, (int, float)) else value
+        typer.echo(f"{key:>32}: {shown}")
+    if json_output:
+        print_json(result)
+
+
 @app.command("foundation")
 @wrap_errors
 def foundation(
@@ -19,10 +28,7 @@ def foundation(
     from typetele.bench.foundation import run_foundation_bench
 
     result = run_foundation_bench(repeats=repeats)
-    for key, value in result.items():
-        typer.echo(f"{key:>32}: {value}")
-    if json_output:
-        print_json(result)
+    _report(result, json_output)
 
 
 @app.command("mapping")
@@ -79,10 +85,7 @@ def sim(
     from typetele.bench.sim import run_sim_bench
 
     result = run_sim_bench(sim_seconds=sim_seconds, frames=frames, jitter_seconds=jitter_seconds)
-    for key, value in result.items():
-        typer.echo(f"{key:>32}: {value:.4g}")
-    if json_output:
-        print_json(result)
+    _report(result, json_output, number_format=".4g")
 
 
 @app.command("recording")
@@ -96,10 +99,7 @@ def recording(
     from typetele.bench.recording import run_recording_bench
 
     result = run_recording_bench(seconds=seconds, fps=fps)
-    for key, value in result.items():
-        typer.echo(f"{key:>32}: {value}")
-    if json_output:
-        print_json(result)
+    _report(result, json_output)
 
 
 @app.command("teleop")
@@ -113,7 +113,4 @@ def teleop(
     from typetele.bench.teleop_latency import run_teleop_bench
 
     result = run_teleop_bench(frames=frames, switch_every=switch_every)
-    for key, value in result.items():
-        typer.echo(f"{key:>32}: {value:.4g}")
-    if json_output:
-        print_json(result)
+    _report(result, json_output, number_format=".4g")
