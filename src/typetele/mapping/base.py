@@ -7,14 +7,18 @@ The type-guided :class:`~typetele.mapping.interpolation.InterpolationMapper` and
 
 from __future__ import annotations
 
-from typing import Protocol, runtime_checkable
+from collections.abc import Mapping
+from typing import TYPE_CHECKING, Protocol, runtime_checkable
 
 import numpy as np
 import numpy.typing as npt
 
 from typetele.devices.hand_input import HandFrame
 from typetele.mapping.errors import MappingError
-from typetele.robots.fingers import Side
+from typetele.robots.fingers import SIDES, Side
+
+if TYPE_CHECKING:
+    from typetele.robots.hands import HandModel
 
 FloatArray = npt.NDArray[np.float64]
 
@@ -77,3 +81,32 @@ class HandMapper(Protocol):
     def reset(self) -> None:
         """Forget filter and blend state."""
         ...
+
+
+class MappedHands:
+    """The robot hands a mapper drives: models per side and their slices in the joint vector.
+
+    Args:
+        hands: side -> hand model name, in output order.
+    """
+
+    def __init__(self, hands: Mapping[str, str]) -> None:
+        from typetele.devices.hand_input import side_index
+        from typetele.robots.hands import load_hand
+
+        for side in hands:
+            side_index(side)
+        self._models: dict[str, HandModel] = {s: load_hand(hands[s]) for s in SIDES if s in hands}
+        offsets = np.cumsum([0] + [m.n_joints for m in self._models.values()])
+        self._slices = {
+            s: slice(int(a), int(b)) for s, a, b in zip(self._models, offsets[:-1], offsets[1:], strict=True)
+        }
+
+    @property
+    def sides(self) -> tuple[Side, ...]:
+        return tuple(self._models)  # type: ignore[arg-type]
+
+    def joint_names(self, side: Side) -> tuple[str, ...]:
+        if side not in self._models:
+            raise MappingError(f"this mapper drives {list(self._models)}, not the {side} hand")
+        return self._models[side].joint_names

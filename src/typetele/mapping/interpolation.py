@@ -24,12 +24,12 @@ import numpy.typing as npt
 from typetele.devices.hand_input import N_FINGERS, HandFrame, side_index
 from typetele.library.library import TypeLibrary
 from typetele.library.schema import FIXED
-from typetele.mapping.base import JointTargets
+from typetele.mapping.base import JointTargets, MappedHands
 from typetele.mapping.blending import RatioSmoother, StepLimiter, TypeBlend
 from typetele.mapping.calibration import Calibration
 from typetele.mapping.errors import MappingError
-from typetele.robots.fingers import FINGERS, SIDES, Side
-from typetele.robots.hands import HandModel, load_hand
+from typetele.robots.fingers import FINGERS
+from typetele.robots.hands import HandModel
 
 FloatArray = npt.NDArray[np.float64]
 IntArray = npt.NDArray[np.intp]
@@ -95,7 +95,7 @@ def compile_type(library: TypeLibrary, type_id: str, hands: Mapping[str, HandMod
     return TypePlan(type_id, np.concatenate(stretch), np.concatenate(delta), np.concatenate(source))
 
 
-class InterpolationMapper:
+class InterpolationMapper(MappedHands):
     """The type-guided mapper: calibration + current type -> joint targets of both hands.
 
     Args:
@@ -129,7 +129,6 @@ class InterpolationMapper:
     ) -> None:
         hands = dict(hands or DEFAULT_HANDS)
         for side in hands:
-            side_index(side)
             if side not in calibration.hands:
                 raise MappingError(
                     f"calibration of {calibration.operator!r} has no {side} hand (it has {list(calibration.sides)}); "
@@ -137,11 +136,7 @@ class InterpolationMapper:
                 )
         self.library = library
         self.calibration = calibration
-        self._models: dict[str, HandModel] = {s: load_hand(hands[s]) for s in SIDES if s in hands}
-        offsets = np.cumsum([0] + [m.n_joints for m in self._models.values()])
-        self._slices = {
-            s: slice(int(a), int(b)) for s, a, b in zip(self._models, offsets[:-1], offsets[1:], strict=True)
-        }
+        super().__init__(hands)
         self._clock = clock
         stretch, contract = calibration.stacked()
         self._p_s = stretch
@@ -164,15 +159,6 @@ class InterpolationMapper:
             self.set_type(type_id)
 
     # ------------------------------------------------------------------ HandMapper
-    @property
-    def sides(self) -> tuple[Side, ...]:
-        return tuple(self._models)  # type: ignore[arg-type]
-
-    def joint_names(self, side: Side) -> tuple[str, ...]:
-        if side not in self._models:
-            raise MappingError(f"this mapper drives {list(self._models)}, not the {side} hand")
-        return self._models[side].joint_names
-
     @property
     def type_id(self) -> str | None:
         return self._plan.type_id if self._plan else None

@@ -25,11 +25,11 @@ import numpy.typing as npt
 
 from typetele.devices.hand_input import HandFrame, side_index
 from typetele.errors import TypeteleError
-from typetele.mapping.base import JointTargets
+from typetele.mapping.base import JointTargets, MappedHands
 from typetele.mapping.errors import MappingError
 from typetele.mapping.interpolation import DEFAULT_HANDS
-from typetele.robots.fingers import FINGERS, SIDES, Side
-from typetele.robots.hands import HandModel, build_hand_spec, load_hand
+from typetele.robots.fingers import FINGERS
+from typetele.robots.hands import HandModel, build_hand_spec
 
 FloatArray = npt.NDArray[np.float64]
 
@@ -156,7 +156,7 @@ class _HandRetargeter:
         self.retargeting.filter = self._filter_cls(self._settings.low_pass_alpha)
 
 
-class VectorRetargetingMapper:
+class VectorRetargetingMapper(MappedHands):
     """The dex-retargeting baseline behind :class:`~typetele.mapping.base.HandMapper`.
 
     Types do not exist for it: ``set_type`` only records the id. A missing hand holds
@@ -168,27 +168,11 @@ class VectorRetargetingMapper:
     def __init__(
         self, *, hands: Mapping[str, str] | None = None, settings: RetargetingSettings = LEAP_SETTINGS
     ) -> None:
-        hands = dict(hands or DEFAULT_HANDS)
-        for side in hands:
-            side_index(side)
-        self._models = {s: load_hand(hands[s]) for s in SIDES if s in hands}
+        super().__init__(dict(hands or DEFAULT_HANDS))
         with tempfile.TemporaryDirectory(prefix="typetele-retarget-") as tmp:
             self._retargeters = {s: _HandRetargeter(m, settings, Path(tmp)) for s, m in self._models.items()}
-        offsets = np.cumsum([0] + [m.n_joints for m in self._models.values()])
-        self._slices = {
-            s: slice(int(a), int(b)) for s, a, b in zip(self._models, offsets[:-1], offsets[1:], strict=True)
-        }
         self._last = {s: (m.joint_limits.mean(axis=1)) for s, m in self._models.items()}
         self.type_id: str | None = None
-
-    @property
-    def sides(self) -> tuple[Side, ...]:
-        return tuple(self._models)  # type: ignore[arg-type]
-
-    def joint_names(self, side: Side) -> tuple[str, ...]:
-        if side not in self._models:
-            raise MappingError(f"this mapper drives {list(self._models)}, not the {side} hand")
-        return self._models[side].joint_names
 
     def set_type(self, type_id: str) -> None:
         self.type_id = type_id
