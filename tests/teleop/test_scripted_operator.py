@@ -36,7 +36,7 @@ def test_a_seed_gives_the_same_run_and_other_seeds_differ(library, one_step_plan
     a, b, c = (operator(task, one_step_plan, library, s) for s in (3, 3, 4))
     times = np.linspace(0.0, a.duration_s, 40)
     for t in times:
-        assert np.array_equal(a.hand_frame(t).tips, b.hand_frame(t).tips)
+        assert np.array_equal(a.hand_frame(t).tips, b.hand_frame(t).tips, equal_nan=True)
         assert np.array_equal(a.wrist_frame(t).right.pos, b.wrist_frame(t).right.pos)
     assert a.commands == b.commands and a.duration_s == b.duration_s
     gap = max(np.linalg.norm(a.wrist_frame(t).right.pos - c.wrist_frame(t).right.pos) for t in times)
@@ -101,3 +101,28 @@ def test_the_operator_corrects_the_plan_by_voice(library, one_step_plan):
     op = operator(task, three, library, 0)
     times = [c.time for c in op.commands]
     assert times == sorted(times) and op.poll_commands() == []
+
+
+def test_a_hand_the_solution_never_closes_is_reported_missing(library, one_step_plan):
+    op = operator(collect_store(), one_step_plan, library, 0)
+    assert op.hands_used == ("right",)
+    frame = op.hand_frame(1.0)
+    assert frame.valid.tolist() == [False, True]
+    assert np.all(np.isfinite(frame.tips[1]))
+
+
+def test_with_human_grasps_the_hand_takes_the_grasp_scaled_by_closure_and_says_no_type(library, one_step_plan):
+    task = collect_store()
+    grasps = {"soft_object_grasp": [0.7, 0.75, 0.75, 0.75, 0.75], "small_diameter_wrap": [0.9] * 5,
+              "power_sphere_grasp": [0.8, 0.85, 0.85, 0.85, 0.85]}
+    op = ScriptedOperator(task.solution(), one_step_plan, library, START, seed=2,
+                          config=OperatorConfig(closure_noise=0.0), human_grasps=grasps)
+    typed = operator(task, one_step_plan, library, 2, closure_noise=0.0)
+    assert not [c for c in op.commands if c.text.startswith("switch")]
+    assert [c for c in typed.commands if c.text.startswith("switch")], "the typed operator does switch"
+    for phase, (_, _, t1) in zip(task.solution(), op.phase_times, strict=True):
+        goal = phase.hand.get("right")
+        if goal is not None:
+            assert op.flexion("right", t1) == pytest.approx(goal.closure * np.array(grasps[goal.type_id]))
+    with pytest.raises(Exception, match="no human grasp for type"):
+        ScriptedOperator(task.solution(), one_step_plan, library, START, human_grasps={"tip_pinch": [0.5] * 5})

@@ -22,13 +22,16 @@ def real_time_factor(seconds: float = 4.0) -> float:
     return seconds / (time.perf_counter() - start)
 
 
-def render_ms(frames: int = 10) -> dict[str, float]:
-    """Median ms of one 640x480 RGB-D frame (RGB + depth) of the full scene."""
+def render_ms(frames: int = 10, *, quality: bool = False) -> dict[str, float]:
+    """Median and min ms of one 640x480 RGB-D frame (RGB + metric depth) of the full scene.
+
+    ``quality=False`` is the camera's default fast mode (one draw, simplified meshes).
+    """
     from typetele.sim.camera import SimCamera
     from typetele.sim.world import World
 
     world = World.create()
-    camera = SimCamera(world.model, world.data)
+    camera = SimCamera(world.model, world.data, quality=quality)
     camera.read()  # warm-up (context, textures)
     times = []
     for _ in range(frames):

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import typer
 
 from typetele.cli.common import print_json, wrap_errors
@@ -102,15 +104,46 @@ def recording(
     _report(result, json_output)
 
 
-@app.command("teleop")
+@app.command("latency")
 @wrap_errors
-def teleop(
+def latency(
     frames: int = typer.Option(5000, help="Hand-input samples through the session."),
     switch_every: int = typer.Option(250, help="Step the plan (a type switch with blending) every N frames."),
     json_output: bool = typer.Option(False, "--json", help="End with one JSON line of the figures."),
 ) -> None:
     """Software latency from a hand-input sample to the hand command (mapping + controller), p50/p99."""
-    from typetele.bench.teleop_latency import run_teleop_bench
+    from typetele.bench.latency import run_latency_bench
 
-    result = run_teleop_bench(frames=frames, switch_every=switch_every)
+    result = run_latency_bench(frames=frames, switch_every=switch_every)
     _report(result, json_output, number_format=".4g")
+
+
+@app.command("teleop")
+@wrap_errors
+def teleop(
+    tasks: str = typer.Option("all", "--tasks", help="Comma-separated task names, or 'all' (the paper's nine)."),
+    trials: int = typer.Option(20, "--trials", help="Trials per task and system."),
+    seed: int = typer.Option(0, "--seed", help="Seed of the first trial; trial k uses seed + k."),
+    systems: str = typer.Option("type_guided,retargeting", "--systems", help="Comma-separated systems to run."),
+    workers: int | None = typer.Option(None, "--workers", help="Processes (default: one per CPU core)."),
+    out: Path = typer.Option(Path("out/bench_teleop"), "--out", help="Folder for the table, chart and frames."),
+    frames: bool = typer.Option(True, "--frames/--no-frames", help="Render a frame of each failure kind."),
+    json_output: bool = typer.Option(False, "--json", help="End with one JSON line: {\"results\": [...]}."),
+) -> None:
+    """The paper's teleoperation experiment (Table 1) in simulation: type-guided against retargeting."""
+    from typetele.experiment.runner import ExperimentConfig, run_experiment
+    from typetele.sim.tasks import TASKS
+
+    names = list(TASKS) if tasks.strip() == "all" else [t.strip() for t in tasks.split(",") if t.strip()]
+    config = ExperimentConfig(tasks=names, trials=trials, seed=seed,
+                              systems=[s.strip() for s in systems.split(",") if s.strip()], workers=workers, out=out)
+    report = run_experiment(config, log=lambda text: typer.echo(text, err=True))
+    from typetele.experiment.report import markdown_table
+
+    typer.echo(markdown_table(report["results"], titles={t: TASKS[t].title for t in names}))
+    typer.echo(f"\n{len(report['trials'])} trials in {report['wall_s']:.0f} s wall on {report['workers']} process(es)")
+    for name, path in report["files"].items():
+        typer.echo(f"{name}: {', '.join(path) if isinstance(path, list) else path}")
+    if json_output:
+        print_json({"results": [{k: r[k] for k in ("task", "system", "success_rate", "t_all_s", "t_single_s",
+                                                     "trials")} for r in report["results"]]})

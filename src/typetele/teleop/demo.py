@@ -61,12 +61,17 @@ class DemoConfig:
 
 @dataclass
 class EpisodeResult:
-    """One episode's outcome (times in simulated seconds unless ``wall_s``)."""
+    """One episode's outcome (times in simulated seconds unless ``wall_s``).
+
+    ``success`` is the task's success achieved at some moment (held 0.2 s), first at ``success_s``;
+    the episode runs on to the operator's end so that the recording shows the whole demonstration.
+    """
 
     episode: int | None
     seed: int
     success: bool
     duration_s: float
+    success_s: float | None
     frames: int
     fps: float
     wall_s: float
@@ -108,9 +113,8 @@ def run_demo(config: DemoConfig, *, progress: Callable[[int, float, float], None
     from typetele.record import EpisodeWriter, RecorderConfig, SimTimeRecorder, write_episode_video
     from typetele.retrieval.backends import make_retriever
     from typetele.sim.tasks import make_task
+    from typetele.teleop.episode import operator_session, run_episode
     from typetele.teleop.rig import SimRig
-    from typetele.teleop.scripted_operator import ScriptedOperator
-    from typetele.teleop.session import Session, SessionConfig, type_mappers
 
     say = log or (lambda text: None)
     task = make_task(config.task)
@@ -133,34 +137,21 @@ def run_demo(config: DemoConfig, *, progress: Callable[[int, float, float], None
         for k in range(config.episodes):
             seed = config.seed + k
             sim.reset(seed)
-            clock = lambda: sim.time  # noqa: E731
-            operator = ScriptedOperator(task.solution(), plan, library,
-                                        {s: sim.rig.world_T_palm(s) for s in ("left", "right")},
-                                        seed=seed, clock=clock)
-            limit = config.max_seconds or min(operator.duration_s, 1.5 * task.time_limit)
-            session = Session(
-                SessionConfig.simulated(record_fps=config.fps), rig=sim.rig, hand_input=operator.hand,
-                wrist_input=operator.wrist, mappers=type_mappers(library, operator.calibration, clock=clock),
-                plan=plan, library=library, command_sources=[operator],
-                recorder=lambda sources: SimTimeRecorder(writer, sources, recorder_config),
-            )
-            wall = time.perf_counter()
-            t0 = sim.time
-            session.start()
+            session, operator = operator_session(
+                sim, plan, library, seed, record_fps=config.fps,
+                recorder=lambda sources: SimTimeRecorder(writer, sources, recorder_config))
             session.start_recording()
-            try:
-                while sim.time - t0 < limit - 1e-9 and not operator.done():
-                    session.run(max_ticks=50)
-                    if progress is not None:
-                        progress(k, min(sim.time - t0, limit), limit)
-                success = sim.success()
-                index = session.stop_recording(keep=True)
-            finally:
-                session.stop()
+            kept: list[int | None] = []
+            outcome = run_episode(
+                sim, session, operator, limit_s=config.max_seconds,
+                before_stop=lambda s, kept=kept: kept.append(s.stop_recording(keep=True)),
+                progress=None if progress is None else (lambda done, total, k=k: progress(k, done, total)))
+            index, success = kept[0], outcome.success
             result = EpisodeResult(
-                episode=index, seed=seed, success=success, duration_s=round(sim.time - t0, 3),
+                episode=index, seed=seed, success=success, duration_s=round(outcome.duration_s, 3),
+                success_s=None if outcome.success_s is None else round(outcome.success_s, 3),
                 frames=int(session.last_episode.get("frames", 0)), fps=round(session.recorded_fps(), 2),
-                wall_s=round(time.perf_counter() - wall, 2),
+                wall_s=round(outcome.wall_s, 2),
                 commands=[e.message for e in session.events if e.kind in ("next", "previous", "switch")],
                 type_changes=[f"{c.side}: {c.old} -> {c.new} ({c.reason})" for c in session.plan_runner.changes],
             )

@@ -56,8 +56,9 @@ class SimRig:
         task: a task from :mod:`typetele.sim.tasks` (``None``: the bare robot).
         camera: render RGB-D frames (EGL, offscreen).
         width, height: camera image size, px.
-        fast_render: no shadows, reflections or multisampling (software GL renders several
-            times faster; depth, hence the point clouds, is unchanged).
+        fast_render: render the camera's fast way: one draw for RGB and depth, no shadows,
+            reflections or multisampling, meshes simplified to 4 mm (depth within 1 mm at 98%
+            of pixels; see :class:`~typetele.sim.camera.SimCamera`).
     """
 
     def __init__(self, task: object | None = None, *, camera: bool = True, width: int = 640,
@@ -67,16 +68,12 @@ class SimRig:
         self.task = task
         self.world = World.create(extras=getattr(task, "build", None))
         self._camera = None
-        if fast_render:
-            model = self.world.model
-            model.vis.quality.offsamples = 0
-            model.light_castshadow[:] = 0
-            model.mat_reflectance[:] = 0.0
         if camera:
             from typetele.sim.camera import SimCamera
 
+            # the camera's fast mode leaves the model alone (scene flags, its own mesh copy)
             self._camera = SimCamera(self.world.model, self.world.data, width=width, height=height,
-                                     clock=lambda: self.world.time)
+                                     clock=lambda: self.world.time, quality=not fast_render)
         self.rig = Rig(
             arms=dict(self.world.arms),  # type: ignore[arg-type]
             hands=dict(self.world.hands),  # type: ignore[arg-type]

@@ -11,7 +11,15 @@ and the retrieved plan, it acts as a person would with a glove and VR controller
 * every phase starts after a reaction delay, and the operator works a little slower
   than the script;
 * it says "next step" when the task moves on to a new object, and "switch <side> to
-  <type name>" when the plan's type is not the one the solution uses.
+  <type name>" when the plan's type is not the one the solution uses;
+* a hand the solution never closes rests out of the glove's tracking: its frames
+  mark it missing, and its robot hand holds its start posture.
+
+Driving a system without types (the retargeting baseline), the operator is given
+``human_grasps``: for each type the solution names, the grasp a person would make
+with their own hand on that object (per-finger flexion at a full grasp). It then
+shapes its hand into that grasp, scaled by each phase's closure, instead of aiming
+at the mapper's closure, and says no type commands.
 
 All randomness is drawn from ``seed`` when the operator is built: a seed gives the
 same run; different seeds give different, still bounded, runs. Its devices evaluate
@@ -111,14 +119,19 @@ class ScriptedOperator:
         seed: draws every variation.
         config: how human.
         clock: the session clock, s.
+        human_grasps: type id -> (5,) the human flexion a person uses on that type's object
+            (see the module docstring); ``None`` aims the interpolation mapper's closures.
     """
 
     def __init__(self, phases: Sequence[object], plan: Plan, library: TypeLibrary, start: Mapping[str, Pose], *,
-                 seed: int = 0, config: OperatorConfig | None = None, clock: Clock | None = None) -> None:
+                 seed: int = 0, config: OperatorConfig | None = None, clock: Clock | None = None,
+                 human_grasps: Mapping[str, Sequence[float]] | None = None) -> None:
         import time
 
         self.config = config or OperatorConfig()
         self.library, self.plan, self.seed = library, plan, seed
+        self.human_grasps = None if human_grasps is None else {
+            k: np.clip(np.asarray(v, dtype=np.float64), 0.0, 1.0) for k, v in human_grasps.items()}
         self.clock = clock or time.monotonic
         rng = np.random.default_rng(seed)
         scale = rng.uniform(*self.config.hand_scale)
@@ -126,7 +139,9 @@ class ScriptedOperator:
                                        seed=seed * 2 + i) for i, s in enumerate(SIDES)}
         self.calibration = self._calibrate()
         self._inverse = {s: self._flexion_table(s) for s in SIDES}
-        self._build(list(phases), start, rng)
+        phases = list(phases)
+        self.hands_used = tuple(s for s in SIDES if any(s in p.hand for p in phases))  # type: ignore[attr-defined]
+        self._build(phases, start, rng)
         self._t0: float | None = None
         self._said = 0
         self.hand = OperatorHand(self)
@@ -192,7 +207,7 @@ class ScriptedOperator:
             self.phase_times.append((phase.name, t, t + duration))  # type: ignore[attr-defined]
             # voice: a new object (a type change in the solution) is a new plan step
             wanted = {s: g.type_id for s, g in phase.hand.items()}  # type: ignore[attr-defined]
-            if any(intended[s] != type_id for s, type_id in wanted.items()):
+            if self.human_grasps is None and any(intended[s] != type_id for s, type_id in wanted.items()):
                 intended.update(wanted)
                 if not first_event and step + 1 < len(self.plan.steps):
                     step += 1
@@ -216,6 +231,8 @@ class ScriptedOperator:
                 if float(goal.closure) > 0:  # an open hand is open; a full grasp is squeezed, never short
                     noise = _clipped_normal(rng, cfg.closure_noise, N_FINGERS)
                     closure = np.clip(closure + np.where(closure >= FULL_GRASP, np.abs(noise), noise), 0.0, 1.0)
+                if self.human_grasps is not None:
+                    closure = closure * self._human_grasp(goal.type_id)  # type: ignore[attr-defined]
                 close[side].append(Segment(t, cfg.close_fraction * duration, closure))
             t += duration
         self.duration_s = t + cfg.tail_s
@@ -224,6 +241,14 @@ class ScriptedOperator:
         self.closure_paths = {s: ClosurePath(np.zeros(N_FINGERS), close[s]) for s in SIDES}
         self._tremor_freq = rng.uniform(8.0, 12.0, (2, 3))
         self._tremor_phase = rng.uniform(0.0, 2 * np.pi, (2, 3))
+
+    def _human_grasp(self, type_id: str) -> FloatArray:
+        assert self.human_grasps is not None
+        try:
+            return self.human_grasps[type_id]
+        except KeyError:
+            raise TypeteleError(f"the operator has no human grasp for type {type_id!r}; "
+                                f"it knows {sorted(self.human_grasps)}") from None
 
     # ------------------------------------------------------------ evaluating it
     def start(self) -> None:
@@ -250,8 +275,13 @@ class ScriptedOperator:
 
     def hand_frame(self, t: float, stamp: float | None = None) -> HandFrame:
         """Both synthetic hands ``t`` s into the script (timestamped ``stamp``, default ``t``)."""
-        tips = {s: self.hands[s].fingertips(self.flexion_for(s, self.closure_paths[s](t)), t) for s in SIDES}
+        tips = {s: self.hands[s].fingertips(self.flexion(s, t), t) if s in self.hands_used else None for s in SIDES}
         return HandFrame.from_hands(t if stamp is None else stamp, left=tips["left"], right=tips["right"])
+
+    def flexion(self, side: str, t: float) -> FloatArray:
+        """(5,) the human flexion of ``side`` ``t`` s into the script."""
+        path = self.closure_paths[side](t)
+        return path if self.human_grasps is not None else self.flexion_for(side, path)
 
     def wrist_frame(self, t: float, stamp: float | None = None) -> WristFrame:
         """Both wrists ``world_T_palm`` ``t`` s into the script."""

@@ -35,7 +35,7 @@ class _StillWrists:
         return WristFrame(left=self.poses["left"], right=self.poses["right"], timestamp=self.clock())
 
 
-def run_teleop_bench(*, frames: int = 5000, switch_every: int = 250) -> dict[str, float]:
+def run_latency_bench(*, frames: int = 5000, switch_every: int = 250) -> dict[str, float]:
     """Figures in ms: p50/p99/max of the hand path and of a whole main-loop tick."""
     from typetele.devices.synthetic_hand import SyntheticHand, SyntheticHandInput, sweep_script
     from typetele.library import TypeLibrary
