@@ -10,7 +10,7 @@ from PIL import Image
 from typetele.experiment.observer import Diagnosis, TrialObserver
 from typetele.experiment.report import bar_chart, markdown_table, summarize
 from typetele.experiment.trial import TrialResult
-from typetele.teleop.episode import SuccessMonitor
+from typetele.sim.success import SuccessMonitor
 
 
 def trial(task, system, seed, success, duration, kind=None):

@@ -18,6 +18,12 @@ from typetele.errors import TypeteleError
 FloatArray = npt.NDArray[np.float64]
 
 
+def min_jerk(s: float) -> float:
+    """Minimum-jerk progress ``10 s^3 - 15 s^4 + 6 s^5`` of ``s`` clipped to [0, 1]."""
+    s = min(max(s, 0.0), 1.0)
+    return s**3 * (10.0 - 15.0 * s + 6.0 * s * s)
+
+
 def _accel_limit(previous: FloatArray, desired: FloatArray, max_delta: float) -> FloatArray:
     """``desired`` approached from ``previous`` by at most ``max_delta`` (vector norm)."""
     delta = desired - previous

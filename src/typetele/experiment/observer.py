@@ -1,7 +1,7 @@
 """What a trial did to the scene, watched from the simulation state, and why a failure failed.
 
 :class:`TrialObserver` looks at the task's free objects (their lift while a hand
-touches them, their loss afterwards), at contacts between links of one hand (a
+touches them, their loss afterwards), at contacts between two fingers of one hand (a
 self-collision), and at the tools' joints (a trigger, blades, a lid). From that a
 failed trial is given one :data:`FAILURE_KINDS` entry and the time it showed.
 """
@@ -20,13 +20,23 @@ SELF_COLLISION_S = 0.15  # links of one hand in contact this long is a self-coll
 TOOL_MOVED = 0.5  # a tool joint that never passed this share of its range was not worked
 
 FAILURE_KINDS: dict[str, str] = {
-    "self_collision": "fingers of one hand collide with each other and block the grasp",
+    "self_collision": "two fingers of one hand collide and block the grasp",
     "no_contact": "the hand never touches the object",
     "unstable_grasp": "the object is held, then slips out of the hand",
     "weak_grasp": "the hand touches the object but never lifts it",
     "wrong_contact": "the tool is held, but the fingers do not work its trigger, blades or lid",
     "incomplete": "the objects are held but do not end where the task needs them",
 }
+
+
+_FINGER_WORDS = {"th": "thumb", "if": "index", "mf": "middle", "rf": "ring", "lf": "little"}
+
+
+def _finger_key(body_name: str) -> str | None:
+    """``"right/if"`` for ``"right/hand_if_ds"``: which finger of which hand a link is on (``None``: not a finger)."""
+    side, _, rest = body_name.partition("/hand_")
+    finger = rest.split("_")[0] if rest else ""
+    return f"{side}/{finger}" if finger and finger != "palm" and "_" in rest else None
 
 
 @dataclass
@@ -64,6 +74,11 @@ class TrialObserver:
         names = [model.body(b).name for b in range(model.nbody)]
         self._hand_of_body = np.array([next((i for i, s in enumerate(SIDES) if n.startswith(f"{s}/hand_")), -1)
                                        for n in names])
+        fingers: dict[str, int] = {}
+        self._finger_of_body = np.array([fingers.setdefault(_finger_key(n), len(fingers)) if _finger_key(n) else -1
+                                         for n in names])
+        self._finger_names = {i: _FINGER_WORDS.get(k := key.split("/")[1], k) for key, i in fingers.items()}
+        self.finger_pairs: dict[str, dict[tuple[str, str], float]] = {s: {} for s in SIDES}
         self.self_contact_s = {s: 0.0 for s in SIDES}
         self.self_collision_at: dict[str, float | None] = {s: None for s in SIDES}
         self.touch_side: dict[str, str] = {}
@@ -81,9 +96,16 @@ class TrialObserver:
         b1 = self.model.geom_bodyid[contacts.geom1]
         b2 = self.model.geom_bodyid[contacts.geom2]
         h1, h2 = self._hand_of_body[b1], self._hand_of_body[b2]
+        f1, f2 = self._finger_of_body[b1], self._finger_of_body[b2]
+        crossed = (f1 >= 0) & (f2 >= 0) & (f1 != f2)  # two fingers touch (a curled finger's own links do not count)
         for i, side in enumerate(SIDES):
-            if np.any((h1 == i) & (h2 == i) & (b1 != b2)):
+            mine = (h1 == i) & (h2 == i) & crossed
+            if np.any(mine):
                 self.self_contact_s[side] += dt
+                pairs = self.finger_pairs[side]
+                for a, b in {tuple(sorted((int(x), int(y)))) for x, y in zip(f1[mine], f2[mine], strict=True)}:
+                    pair = (self._finger_names[a], self._finger_names[b])
+                    pairs[pair] = pairs.get(pair, 0.0) + dt
                 if self.self_contact_s[side] >= SELF_COLLISION_S and self.self_collision_at[side] is None:
                     self.self_collision_at[side] = t
         for name, track in self.objects.items():
@@ -115,7 +137,9 @@ class TrialObserver:
             at = self.self_collision_at[side]
             if at is not None and not any(t.lifted_at is not None for t in self.objects.values()):
                 held_s = self.self_contact_s[side]
-                return Diagnosis("self_collision", at, f"{side} hand's links in contact {held_s:.2f} s", side,
+                pairs = sorted(self.finger_pairs[side].items(), key=lambda kv: -kv[1])
+                names = ", ".join(f"{a}-{b} {t:.1f} s" for (a, b), t in pairs[:3])
+                return Diagnosis("self_collision", at, f"{side} fingers touch for {held_s:.1f} s ({names})", side,
                                  {"self_contact_s": round(held_s, 2)})
         if not any(t.touched for t in self.objects.values()):
             return Diagnosis("no_contact", end_s, "no object was touched", next(iter(sides_used)))

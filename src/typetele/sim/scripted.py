@@ -13,12 +13,15 @@ import numpy as np
 
 from typetele.control.arm_controller import ArmControlConfig, ArmController
 from typetele.control.hand_controller import HandController
+from typetele.control.profile import min_jerk
+from typetele.control.rotations import quat_slerp
 from typetele.control.safety import EmergencyStop
 from typetele.devices.robot import Pose
 from typetele.library import TypeLibrary
 from typetele.robots.fingers import SIDES, Side
 from typetele.robots.hands import load_hand
 from typetele.sim import constants as C
+from typetele.sim.success import SuccessMonitor
 from typetele.sim.tasks.base import HandGoal, Task
 from typetele.sim.world import World
 
@@ -27,7 +30,7 @@ CONTROL_DT = C.TIMESTEP * C.ARM_SERVO_DECIMATION  # s, one controller tick per a
 
 @dataclass(frozen=True)
 class RunResult:
-    """Outcome of a scripted run: success, when it was first reached (s, sim time), the phases run."""
+    """Outcome of a scripted run: success (achieved, see :class:`SuccessMonitor`), when (s, sim time), the phases."""
 
     task: str
     seed: int
@@ -87,16 +90,18 @@ class ScriptedRunner:
         return self.world.arms[side].world_T_base.inverse().compose(world_T_palm)
 
     def run(self, seed: int = 0, *, callback=None) -> RunResult:
-        """Reset with ``seed``, play every phase, then report whether the task succeeded."""
+        """Reset with ``seed``, play every phase, and report whether (and when) the task's success was achieved."""
         self.reset(seed)
         world = self.world
         targets: dict[Side, Pose] = {s: world.arms[s].world_T_base.compose(world.arms[s].read_pose()) for s in SIDES}
         current = {s: HandGoal("power_sphere_grasp", 0.0) for s in SIDES}
         q_now = {s: world.hands[s].read_joints() for s in SIDES}
-        success_time = None
+        monitor = SuccessMonitor(lambda: bool(self.task.success(world.model, world.data)))
+        t0 = world.time
         names = []
         for phase in self.task.solution():
             names.append(phase.name)
+            origins = dict(targets)
             targets.update(phase.wrist)
             start_q = {s: q_now[s] for s in SIDES}
             goal_q = {s: self.postures.posture(phase.hand[s], s) if s in phase.hand else q_now[s] for s in SIDES}
@@ -105,17 +110,21 @@ class ScriptedRunner:
             ramp = max(1, min(ticks, round(0.6 * ticks)))
             for i in range(ticks):
                 alpha = min(1.0, (i + 1) / ramp)
+                progress = min_jerk((i + 1) / (0.75 * ticks))
                 for s in SIDES:
-                    self.arms[s].set_target(self._wrist_target(s, targets[s]))
+                    target = targets[s]
+                    if phase.glide and s in phase.wrist and progress < 1.0:
+                        target = Pose(origins[s].pos + progress * (target.pos - origins[s].pos),
+                                      quat_slerp(origins[s].quat, target.quat, progress))
+                    self.arms[s].set_target(self._wrist_target(s, target))
                     self.arms[s].tick(world.time)
                     q_now[s] = start_q[s] + alpha * (goal_q[s] - start_q[s])
                     self.hands[s].set_target(q_now[s])
                     self.hands[s].tick(CONTROL_DT)
                 world.step(C.ARM_SERVO_DECIMATION)
+                monitor.update(world.time - t0)
                 if callback is not None:
                     callback(world)
-            if success_time is None and self.task.success(world.model, world.data):
-                success_time = world.time
-        ok = self.task.success(world.model, world.data)
-        return RunResult(task=self.task.name, seed=seed, success=ok, success_time=success_time if ok else None,
+        return RunResult(task=self.task.name, seed=seed, success=monitor.achieved,
+                         success_time=None if monitor.achieved_at is None else t0 + monitor.achieved_at,
                          sim_time=world.time, phases=tuple(names))

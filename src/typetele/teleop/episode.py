@@ -20,39 +20,12 @@ from typetele.library import TypeLibrary
 from typetele.mapping.base import HandMapper
 from typetele.retrieval.plan import Plan
 from typetele.robots.fingers import SIDES
+from typetele.sim.success import SuccessMonitor
 from typetele.teleop.rig import SimRig
 from typetele.teleop.scripted_operator import OperatorConfig, ScriptedOperator
 from typetele.teleop.session import Session, SessionConfig, type_mappers
 
 SYSTEMS = ("type_guided", "retargeting")
-
-
-class SuccessMonitor:
-    """A task's success check watched over time: achieved once it has held ``hold_s`` s.
-
-    A spray is a pull of the trigger and a cut a close of the blades, so a success that
-    held for a moment counts; ``hold_s`` only keeps a bounce through a basket from counting.
-    """
-
-    def __init__(self, check: Callable[[], bool], *, hold_s: float = 0.2) -> None:
-        self.check, self.hold_s = check, hold_s
-        self._since: float | None = None
-        self.achieved_at: float | None = None
-
-    @property
-    def achieved(self) -> bool:
-        return self.achieved_at is not None
-
-    def update(self, t: float) -> bool:
-        """Check now (``t`` s into the episode); whether the success has been achieved."""
-        if self.achieved_at is None:
-            if self.check():
-                self._since = t if self._since is None else self._since
-                if t - self._since >= self.hold_s - 1e-9:
-                    self.achieved_at = self._since
-            else:
-                self._since = None
-        return self.achieved
 
 
 @dataclass(frozen=True)

@@ -9,17 +9,12 @@ from typing import Generic, TypeVar
 import numpy as np
 import numpy.typing as npt
 
+from typetele.control.profile import min_jerk
 from typetele.control.rotations import quat_slerp
 from typetele.devices.robot import Pose
 
 FloatArray = npt.NDArray[np.float64]
 V = TypeVar("V")
-
-
-def min_jerk(s: float) -> float:
-    """Minimum-jerk progress ``10 s^3 - 15 s^4 + 6 s^5`` of ``s`` clipped to [0, 1]."""
-    s = min(max(s, 0.0), 1.0)
-    return s**3 * (10.0 - 15.0 * s + 6.0 * s * s)
 
 
 @dataclass(frozen=True)

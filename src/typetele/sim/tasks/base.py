@@ -45,12 +45,16 @@ class Phase:
         duration: how long the phase lasts, s (wrist targets are posted all along).
         wrist: side -> palm target ``world_T_palm``; a side left out keeps its last target.
         hand: side -> posture goal, reached by a linear ramp over the phase.
+        glide: the wrist targets move there along a minimum-jerk path over the phase (a slow,
+            steady motion such as a pour) instead of being posted at once (a person's hand,
+            the scripted operator's, always glides).
     """
 
     name: str
     duration: float
     wrist: dict[Side, Pose] = field(default_factory=dict)
     hand: dict[Side, HandGoal] = field(default_factory=dict)
+    glide: bool = False
 
 
 class Task(ABC):

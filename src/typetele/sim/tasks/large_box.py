@@ -2,10 +2,12 @@
 
 The lid is hinged at the box's far edge and overhangs its front wall by a lip. The
 left hand hooks (``hook_pull``) the curled index and middle fingertips under the lip
-from the front, palm facing the box and fingers down, then carries the lid up on
-an arc about the hinge (the wrist turns with the lid, so the hook keeps its hold);
-past the vertical the lid falls open onto its stop (115 degrees, like a lid on its
-hinge strap), and the right hand lifts the ball out with ``power_sphere_grasp``.
+from the front, palm facing the box and fingers down, 2 cm deep under the 4 cm lip,
+then carries the lid up on an arc about the hinge in three steps (the wrist
+turns with the lid, so the hook keeps its hold) and holds it open at about 80
+degrees, the lid resting on the hook, while the right hand lifts the ball out with
+``power_sphere_grasp``. A lid that the hook carries past the vertical falls open
+onto its stop (115 degrees, like a lid on its hinge strap).
 The box is fixed; the ball's place in it is jittered by the seed.
 """
 
@@ -36,11 +38,11 @@ from typetele.sim.tasks.base import (
 BOX_POS = np.array([0.50, 0.0, TABLE_Z])
 INNER = np.array([0.16, 0.15, 0.08])  # m, inner half sizes: a 32 x 30 x 16 cm box
 WALL = 0.01  # m
-LIP = 0.03  # m, how far the lid overhangs the front wall
+LIP = 0.04  # m, how far the lid overhangs the front wall
 LID_T = 0.01  # m, lid thickness
 LID_MASS = 0.3  # kg, corrugated board
 OPEN = np.radians(60)  # success: the lid is open past this
-SWING = np.radians(72)  # the arc the left wrist follows about the hinge (the lid goes on past vertical)
+SWING = np.radians(80)  # the arc the left wrist follows about the hinge, then holds the lid there
 TOP = TABLE_Z + WALL + 2 * INNER[2]  # z of the walls' top (the lid's underside)
 HINGE = np.array([BOX_POS[0] + INNER[0] + WALL, 0.0, TOP])
 LID_FRONT = BOX_POS[0] - INNER[0] - WALL - LIP  # x of the lip's edge
@@ -49,8 +51,9 @@ BALL_SHIFT = np.array([0.01, 0.0, -0.004])  # the ball against power_sphere_gras
 HOOK = "hook_pull"
 HOOK_CLOSURE = 0.7
 #: palm position relative to the lip's front-bottom edge (world, m) for the hook: the curled
-#: fingertips (at HOOK_CLOSURE about 8.5 cm in front of the palm and 4.5 cm below it) sit under the lip
-HOOK_OFFSET = np.array([-0.075, 0.0, 0.035])
+#: fingertips (at HOOK_CLOSURE about 8.5 cm in front of the palm and 4.5 cm below it) sit 2 cm
+#: deep under the lip (a shallower hook lets the lid slip off when the wrist lags its turn)
+HOOK_OFFSET = np.array([-0.065, 0.0, 0.035])
 
 
 class LargeBox(Task):
@@ -88,8 +91,7 @@ class LargeBox(Task):
         # the hook: palm facing the box (+x), fingers pointing down
         hook = frame(x=[0, 0, -1], z=[-1, 0, 0], pos=np.array([LID_FRONT, 0.07, TOP]) + HOOK_OFFSET)
         below = moved(hook, [0, 0, -0.03])
-        swung = rotated(hook, [0, SWING, 0], about=HINGE)
-        mid = rotated(hook, [0, SWING / 2, 0], about=HINGE)
+        arc = [rotated(hook, [0, SWING * k / 3, 0], about=HINGE) for k in (1, 2, 3)]
         t = "power_sphere_grasp"
         pick = grasp_and_place("right", Pose(self.layout["item"], [1, 0, 0, 0]), t, shift=BALL_SHIFT,
                                approach=HandGoal(t, 0.3, {"thumb": 0.9}), back_off=0.2, lift=0.25,
@@ -100,7 +102,9 @@ class LargeBox(Task):
             Phase("left below the lip", 1.0, {"left": below}),
             Phase("hook the fingertips under the lip", 1.0, {}, {"left": HandGoal(HOOK, HOOK_CLOSURE)}),
             Phase("left takes up the lid", 0.8, {"left": hook}),
-            Phase("lid up (arc about the hinge)", 2.0, {"left": mid}),
-            Phase("lid over the top: it falls open", 2.0, {"left": swung}),
+            Phase("lid up (arc about the hinge)", 1.8, {"left": arc[0]}),
+            Phase("lid further up", 1.8, {"left": arc[1]}),
+            Phase("lid held open", 1.8, {"left": arc[2]}),
             *pick,
+            Phase("show the item, the lid still open", 0.8, {}),
         ]

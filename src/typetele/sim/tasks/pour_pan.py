@@ -3,10 +3,11 @@
 As on real frying pans, the handle rises from the rim (a short slanted riser) and
 then runs level, high enough for the wrapped fingers (about 6 cm below the handle's
 axis) to clear the table; the hand takes it palm on top, fingers forward, exactly as
-the kettle's handle, the riser in front of the hand. Pouring is a forward tip of the
-wrist (about the fingers' direction) until the contents slide over the far rim (its
-sides flare, as a frying pan's do) into the basket; success also needs the pan still
-in the hand, above the basket's rim.
+the kettle's handle, the riser in front of the hand, close to the pan (a short lever
+for the pan's weight). Pouring is a slow (6 s) forward tip of the wrist (about the
+fingers' direction), so the handle does not jerk out of the wrap, until the contents
+slide over the far rim (its sides flare, as a frying pan's do) into the basket;
+success also needs the pan still in the hand, above the basket's rim.
 """
 
 from __future__ import annotations
@@ -44,7 +45,9 @@ HANDLE_Z = 0.08  # m, the level grip's axis above the pan's floor
 RISER_OUT = 0.035  # m, the riser's reach outwards from the rim
 GRIP_LEN = 0.14  # m, the level grip
 KNOB_R = 0.02  # m, the swelling at the grip's end
-GRIP_AT = 0.08  # m along the grip from the riser, where the hand's design cylinder centres
+#: m along the grip from the riser, where the hand's design cylinder centres: close to the pan, so the
+#: pan's weight hangs on a short lever (a hand further out lets the handle sag out of the wrap)
+GRIP_AT = 0.05
 BASKET = np.array([0.50, 0.12, TABLE_Z])
 BASKET_INNER = np.array([0.12, 0.12, 0.07])
 N_CONTENTS = 3
@@ -122,12 +125,12 @@ class PourPan(Task):
         turned = rotated(held, [-POUR_TIP, 0.0, 0.0], about=grip + delta)
         return [
             Phase("above the handle", 2.0, {"right": backed_off(palm, 0.08), "left": PARK_LEFT},
-                  {"right": HandGoal(TYPE, 0.0)}),
-            Phase("fingers past the handle", 1.2, {"right": palm}),
+                  {"right": HandGoal(TYPE, 0.0)}, glide=True),
+            Phase("fingers past the handle", 1.2, {"right": palm}, glide=True),
             Phase("wrap (three fingers)", 1.2, {}, {"right": HandGoal(TYPE, 1.0)}),
-            Phase("lift", 1.5, {"right": moved(palm, [0, 0, lift])}),
-            Phase("carry over the basket", 2.5, {"right": held}),
-            Phase("pour", 3.0, {"right": turned}),
+            Phase("lift", 1.5, {"right": moved(palm, [0, 0, lift])}, glide=True),
+            Phase("carry over the basket", 2.5, {"right": held}, glide=True),
+            Phase("pour", 6.0, {"right": turned}, glide=True),
             Phase("let the contents fall", 1.0, {}),
         ]
 
