@@ -1,11 +1,14 @@
 """Task 6, spray water: grasp the spray bottle by its grip and pull its trigger (a sprung hinge) through its travel.
 
 The bottle is shaped around ``trigger_grasp``'s design objects: the grip is the
-type's cylinder (1.8 cm radius, 2 mm over the design's so the middle-ring-thumb wrap
-squeezes it), and the trigger plate sits where the type's second design object (the
+type's cylinder made oval, as a sprayer's grip is (3.6 cm front to back, 4.4 cm across,
+over the design's 3.2 cm so the middle-ring-thumb wrap squeezes it firmly; being oval,
+it hardly turns in the wrap), its top front cut back in a recess the index's middle
+phalanx crosses; the trigger plate sits where the type's second design object (the
 trigger, ``travel`` 12 mm) sits relative to the grip, at the foot of a lever hinged
-in the head. The index rests on it early in its curl; the contract pushes it back
-past its 10 mm travel (the back stop) against a return spring. Bottle frame: z up
+in the head; the lever's whole face takes the finger, as a real trigger's does. The
+index rests on it early in its curl; the contract pushes it back past its 10 mm travel
+(the back stop) against a light return spring. Bottle frame: z up
 along the grip, x towards the nozzle; origin at the grip's design centre. A 0.6 l
 sprayer, half full (0.4 kg).
 """
@@ -39,14 +42,32 @@ LEVER = 0.03  # m, hinge to the trigger plate's centre
 TRAVEL = 0.010 / LEVER
 PULLED = 0.9 * TRAVEL  # success threshold
 WIDEN = 0.030  # m, the plate's extension towards the grip
-SPRING = 0.2  # N m / rad, return spring (preloaded by 0.1 rad): ~3 N at the plate when pulled
-GRIP_R, GRIP_HALF = 0.018, 0.065  # m, the grip (2 mm over the type's design cylinder: the wrap squeezes it)
+SPRING = 0.1  # N m / rad, return spring (preloaded by 0.2 rad): ~0.7 N at the plate at rest, ~1.8 N pulled
+#: m, the grip: mean semi-axis and half length. Its section is oval, GRIP_R - GRIP_OVAL front to back (bottle x)
+#: and GRIP_R + GRIP_OVAL across (y), over the type's 1.6 cm design cylinder so the wrap squeezes it firmly. The
+#: index's push on the trigger, off the grip's axis, turns a round grip in the hand (the plate then slips away
+#: from the finger before its travel); the wrap keys an oval one (a few degrees by the end of the pull, not ~15)
+GRIP_R, GRIP_HALF, GRIP_OVAL = 0.020, 0.065, 0.002
 GRIP_Z = -0.007  # m, grip centre in the bottle frame (its top 1.3 cm past the design cylinder's, for the thumb)
+#: m, the grip's top, from SHOULDER_Z up, is RECESS slimmer and set RECESS back along RECESS_DIR (bottle x, y;
+#: towards the thumb): its front, where the index's middle phalanx crosses towards the trigger, is cut back by
+#: about 2 RECESS (a finger recess) while the thumb's side stays flush; on a plain rim the phalanx catches and the
+#: index stalls short of the trigger's travel
+SHOULDER_Z, RECESS, RECESS_DIR = 0.048, 0.003, np.array([-np.sqrt(0.75), 0.5])
 BODY_R, BODY_HALF = 0.04, 0.06  # m, the reservoir below the grip (0.6 l)
 BASE_Z = GRIP_Z - GRIP_HALF - 2 * BODY_HALF  # m, bottom of the bottle in its frame
 #: bottle frame relative to the grip's design frame (design z runs towards the ring finger: bottle -z)
 GRIP_T_BOTTLE = Pose([0.0, 0.0, 0.0], quat_from_rotvec([np.pi, 0.0, 0.0]))
-BOX, CYL = mujoco.mjtGeom.mjGEOM_BOX, mujoco.mjtGeom.mjGEOM_CYLINDER
+BOX, CYL, MESH = mujoco.mjtGeom.mjGEOM_BOX, mujoco.mjtGeom.mjGEOM_CYLINDER, mujoco.mjtGeom.mjGEOM_MESH
+
+
+def _add_oval(spec: mujoco.MjSpec, name: str, semi: tuple[float, float], half: float, n: int = 32) -> str:
+    """An elliptic prism mesh ``name``: semi-axes ``semi`` (x, y), ``half`` its half-height along z."""
+    a = np.linspace(0.0, 2 * np.pi, n, endpoint=False)
+    ring = np.stack([semi[0] * np.cos(a), semi[1] * np.sin(a)], axis=1)
+    verts = np.concatenate([np.column_stack([ring, np.full(n, z)]) for z in (-half, half)])
+    spec.add_mesh(name=name, uservert=verts.ravel().tolist())
+    return name
 
 
 def _in_bottle(palm_point: np.ndarray) -> np.ndarray:
@@ -67,11 +88,20 @@ class Spray(Task):
         clear, white = [0.3, 0.6, 0.9, 0.85], [0.95, 0.95, 0.95, 1]
         bottle.add_geom(name="bottle_body", type=CYL, size=[BODY_R, BODY_HALF, 0],
                         pos=[0, 0, BASE_Z + BODY_HALF], mass=0.3, condim=4, rgba=clear)
-        bottle.add_geom(name="bottle_grip", type=CYL, size=[GRIP_R, GRIP_HALF, 0], pos=[0, 0, GRIP_Z], mass=0.05,
-                        condim=4, friction=[1.0, 0.01, 0.001], rgba=white)
+        grip_low, grip_top = GRIP_Z - GRIP_HALF, GRIP_Z + GRIP_HALF
+        # the grip (oval prisms): below the shoulder, and its slimmer top set back from the index's recess
+        oval = (GRIP_R - GRIP_OVAL, GRIP_R + GRIP_OVAL)
+        low = _add_oval(spec, "bottle_grip", oval, (SHOULDER_Z - grip_low) / 2)
+        top = _add_oval(spec, "bottle_grip_top", (oval[0] - RECESS, oval[1] - RECESS), (grip_top - SHOULDER_Z) / 2)
+        bottle.add_geom(name="bottle_grip", type=MESH, meshname=low, pos=[0, 0, (SHOULDER_Z + grip_low) / 2],
+                        mass=0.045, condim=4, friction=[1.0, 0.01, 0.001], rgba=white)
+        bottle.add_geom(name="bottle_grip_top", type=MESH, meshname=top,
+                        pos=[*(RECESS * RECESS_DIR), (grip_top + SHOULDER_Z) / 2], mass=0.005, condim=4,
+                        friction=[1.0, 0.01, 0.001], rgba=white)
         # the trigger: the type's second design object (a 6 x 10 x 20 mm plate facing the index pad, at
         # its place relative to the grip) at the foot of a lever that hangs from a hinge in the head;
-        # the index pushes the plate back along bottle -x (palm -x) as it curls to the contract
+        # the index pushes the plate (or the lever's face above it) back along bottle -x (palm -x) as it
+        # curls to the contract
         t = self.trigger_layout()
         plate = t["plate"]
         hinge = plate + np.array([0.0, 0.0, LEVER])
@@ -79,7 +109,6 @@ class Spray(Task):
         bottle.add_geom(name="bottle_head", type=BOX, size=[0.045, (plate[1] + 0.032) / 2, 0.015],
                         pos=[0.02, (plate[1] - 0.008) / 2, head_z + 0.015], mass=0.04, rgba=white)
         # a slim neck from the grip up to the head, set back from the index's curl
-        grip_top = GRIP_Z + GRIP_HALF
         bottle.add_geom(name="bottle_neck", type=CYL, size=[0.007, (head_z - grip_top) / 2 + 0.002, 0],
                         pos=[-0.012, 0, (head_z + grip_top) / 2], mass=0.01, rgba=white)
         bottle.add_site(name="nozzle", pos=[0.065, plate[1] / 2, head_z + 0.02], size=[0.004, 0, 0])
@@ -88,14 +117,13 @@ class Spray(Task):
         # a preloaded spring holds it against its front stop
         trigger.add_joint(name="trigger_hinge", type=mujoco.mjtJoint.mjJNT_HINGE, axis=[0, 1, 0],
                           limited=mujoco.mjtLimited.mjLIMITED_TRUE, range=[0.0, TRAVEL], stiffness=SPRING,
-                          springref=-0.1, damping=0.002, solref_limit=[0.004, 1.0])
+                          springref=-0.2, damping=0.002, solref_limit=[0.004, 1.0])
         # the plate runs WIDEN further towards the grip than the design box: the index pad meets
         # its face, not the box's corner
         half = t["half"] + np.array([0.0, WIDEN / 2, 0.0])
         side = np.array([0.0, -WIDEN / 2, 0.0])
         trigger.add_geom(name="trigger_lever", type=BOX, size=[half[0], half[1], LEVER / 2],
-                         pos=side + np.array([0, 0, -LEVER / 2]), mass=0.005, rgba=[0.9, 0.3, 0.2, 1], contype=0,
-                         conaffinity=0)
+                         pos=side + np.array([0, 0, -LEVER / 2]), mass=0.005, rgba=[0.9, 0.3, 0.2, 1], condim=4)
         trigger.add_geom(name="trigger_plate", type=BOX, size=half, pos=side + np.array([0, 0, -LEVER]), mass=0.005,
                          rgba=[0.9, 0.3, 0.2, 1], condim=4)
         self._hinge = hinge
