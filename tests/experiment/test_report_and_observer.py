@@ -114,9 +114,10 @@ def test_observer_sees_fingers_of_one_hand_collide_and_a_miss():
     diagnosis = observer.diagnose(1.0)
     assert diagnosis.kind == "self_collision" and diagnosis.side == "right"
     assert diagnosis.at_s == pytest.approx(0.15)
-    clean = TrialObserver(model, data)
+    clean = TrialObserver(model, data, hands=("left",))
     clean.start()
     _place(model, data, 0.2, 0.9)
     clean.update(0.0)
-    assert clean.diagnose(1.0).kind == "no_contact"
+    miss = clean.diagnose(1.0)
+    assert miss.kind == "no_contact" and miss.side == "left"  # the hand the task uses
     assert np.isfinite(clean.objects["ball"].start_z)

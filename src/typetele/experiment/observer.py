@@ -61,10 +61,14 @@ class Diagnosis:
 
 
 class TrialObserver:
-    """Watches one trial; call :meth:`update` with the time since its start at each check."""
+    """Watches one trial; call :meth:`update` with the time since its start at each check.
 
-    def __init__(self, model: mujoco.MjModel, data: mujoco.MjData) -> None:
+    ``hands`` are the sides the task uses (the first is shown when no object was touched).
+    """
+
+    def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, hands: tuple[str, ...] = ("right",)) -> None:
         self.model, self.data = model, data
+        self.hands = hands or ("right",)
         free = [j for j in range(model.njnt) if model.jnt_type[j] == mujoco.mjtJoint.mjJNT_FREE]
         self.objects = {model.body(model.jnt_bodyid[j]).name: _ObjectTrack(int(model.jnt_bodyid[j]), 0.0)
                         for j in free}
@@ -132,7 +136,7 @@ class TrialObserver:
 
     def diagnose(self, end_s: float) -> Diagnosis:
         """Why the (failed) trial failed, from what was seen; the first kind that applies."""
-        sides_used = set(self.touch_side.values()) or {"right"}
+        sides_used = list(dict.fromkeys(self.touch_side.values())) or list(self.hands)
         for side in SIDES:
             at = self.self_collision_at[side]
             if at is not None and not any(t.lifted_at is not None for t in self.objects.values()):
@@ -147,7 +151,7 @@ class TrialObserver:
         if lost:
             at, name = min(lost)
             return Diagnosis("unstable_grasp", at, f"{name} lifted at {self.objects[name].lifted_at:.1f} s, "
-                             f"lost at {at:.1f} s", self.touch_side.get(name, "right"))
+                             f"lost at {at:.1f} s", self.touch_side.get(name, self.hands[0]))
         unworked = [n for n, p in self.tool_progress.items() if p < TOOL_MOVED]
         if unworked:
             name = unworked[0]
@@ -158,6 +162,6 @@ class TrialObserver:
         if never_lifted and not self.tools:
             name = never_lifted[0]
             return Diagnosis("weak_grasp", end_s, f"{name} touched but never lifted",
-                             self.touch_side.get(name, "right"))
+                             self.touch_side.get(name, self.hands[0]))
         return Diagnosis("incomplete", end_s, "objects held but not where the task needs them",
                          next(iter(sides_used)))

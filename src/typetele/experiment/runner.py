@@ -88,9 +88,13 @@ def retrieve_plans(tasks: Sequence[str]) -> dict[str, dict[str, Any]]:
     return {task: retriever.retrieve(make_task(task).description).as_dict() for task in tasks}
 
 
-def _caption(image: Any, lines: Sequence[str]) -> Any:
+def _caption(image: Any, lines: Sequence[str], width: int = 78) -> Any:
+    """The image with ``lines`` (wrapped at ``width`` characters) in a black band at its top."""
+    import textwrap
+
     from PIL import Image, ImageDraw
 
+    lines = [part for line in lines for part in textwrap.wrap(line, width)]
     picture = Image.fromarray(image)
     draw = ImageDraw.Draw(picture)
     height = 14 * len(lines) + 8

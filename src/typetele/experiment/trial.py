@@ -106,7 +106,7 @@ def run_trial(context: TrialContext, spec: TrialSpec, *, snapshot_at: float | No
         sim, context.plan(spec.task), context.library, spec.seed, system=spec.system,
         retargeting=context.retargeting() if retargeting else None,
         human_grasps=human_grasps() if retargeting else None)
-    observer = TrialObserver(sim.world.model, sim.world.data)
+    observer = TrialObserver(sim.world.model, sim.world.data, operator.hands_used)
     observer.start()
     image: list[UInt8Image] = []
 
