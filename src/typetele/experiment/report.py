@@ -102,8 +102,9 @@ def bar_chart(rows: Sequence[dict[str, Any]], path: Path, *, titles: dict[str, s
         top.scatter(x + offset, paper, marker="_", s=300, color="black", zorder=3,
                     label="paper" if k == 0 else None)
     top.set_ylabel("success rate (%)")
-    top.set_ylim(0, 105)
-    top.legend(loc="lower left", fontsize=8)
+    top.set_ylim(0, 128)
+    top.set_yticks(range(0, 101, 20))
+    top.legend(loc="upper center", ncol=3, fontsize=8, frameon=False)
     top.set_title(f"Teleoperation in simulation: {rows[0]['trials'] if rows else 0} trials per task and system")
     bottom.set_ylabel("T_single (s, successes only)")
     bottom.set_xticks(x, [(titles or {}).get(t, t) for t in tasks], rotation=25, ha="right")
