@@ -267,7 +267,7 @@ class SimCamera:
         return self._rgb[::-1].copy(), depth
 
     def render_rgb(self) -> np.ndarray:
-        """(H, W) uint8 RGB (see :meth:`render`)."""
+        """(H, W, 3) uint8 RGB (see :meth:`render`)."""
         return self.render()[0]
 
     def render_depth(self) -> np.ndarray:
