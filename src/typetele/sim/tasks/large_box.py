@@ -1,13 +1,16 @@
 """Task 8, open a large box: the left hand swings the hinged lid open, the right hand takes out the item inside.
 
 The lid is hinged at the box's far edge and overhangs its front wall by a lip. The
-left hand hooks (``hook_pull``) the curled index and middle fingertips under the lip
+left hand hooks (``hook_pull``) its curled fingertips under the lip
 from the front, palm facing the box and fingers down, 2 cm deep under the 4 cm lip,
 then carries the lid up on an arc about the hinge in three steps (the wrist
-turns with the lid, so the hook keeps its hold) and holds it open at about 80
-degrees, the lid resting on the hook, while the right hand lifts the ball out with
-``power_sphere_grasp``. A lid that the hook carries past the vertical falls open
-onto its stop (115 degrees, like a lid on its hinge strap).
+turns with the lid, so the hook keeps its hold) of 72 degrees in all, the curled
+fingertips, ahead of the palm, holding the lid open at about 80 degrees, the lid
+resting on the hook, while the right hand lifts the ball out with
+``power_sphere_grasp``. (The arc ends at the end of the left arm's reach, its elbow
+straight; a longer arc makes the arm flip there more often, dropping the lid.) A lid
+that the hook carries past the vertical falls open onto its stop (115 degrees, like
+a lid on its hinge strap).
 The box is fixed; the ball's place in it is jittered by the seed.
 """
 
@@ -42,7 +45,12 @@ LIP = 0.04  # m, how far the lid overhangs the front wall
 LID_T = 0.01  # m, lid thickness
 LID_MASS = 0.3  # kg, corrugated board
 OPEN = np.radians(60)  # success: the lid is open past this
-SWING = np.radians(80)  # the arc the left wrist follows about the hinge, then holds the lid there
+#: the arc the left wrist follows about the hinge, then holds the lid there (the lid rides 5-15
+#: degrees ahead on the fingertips). Its end (0.86 m from the shoulder) is past the arm's reach
+#: (about 0.81 m in this pose): the arm stops there with its elbow straight. At 80 degrees (0.91 m)
+#: the arm, pushing on, flipped and dropped the lid shut in 8 of 20 operator trials; arcs of 62-64
+#: degrees keep the arm just in reach but hold the lid closer to OPEN and lost it no less often
+SWING = np.radians(72)
 TOP = TABLE_Z + WALL + 2 * INNER[2]  # z of the walls' top (the lid's underside)
 HINGE = np.array([BOX_POS[0] + INNER[0] + WALL, 0.0, TOP])
 LID_FRONT = BOX_POS[0] - INNER[0] - WALL - LIP  # x of the lip's edge
