@@ -72,17 +72,17 @@ def operator_session(sim: SimRig, plan: Plan, library: TypeLibrary, seed: int, *
         raise TypeteleError("an operator episode needs a SimRig built on a task")
     clock = lambda: sim.time  # noqa: E731
     start = {s: sim.rig.world_T_palm(s) for s in SIDES}
-    if system == "retargeting":
-        if retargeting is None or human_grasps is None:
-            raise TypeteleError("the retargeting system needs its mappers and the operator's human grasps")
-        operator = ScriptedOperator(task.solution(), plan, library, start, seed=seed, config=config,  # type: ignore[attr-defined]
-                                    clock=clock, human_grasps=human_grasps)
+    baseline = system == "retargeting"
+    if baseline and (retargeting is None or human_grasps is None):
+        raise TypeteleError("the retargeting system needs its mappers and the operator's human grasps")
+    operator = ScriptedOperator(task.solution(), plan, library, start, seed=seed, config=config,  # type: ignore[attr-defined]
+                                clock=clock, human_grasps=human_grasps if baseline else None)
+    if baseline:
+        assert retargeting is not None
         for mapper in retargeting.values():
             mapper.reset()
         mappers: Mapping[str, HandMapper] = retargeting
     else:
-        operator = ScriptedOperator(task.solution(), plan, library, start, seed=seed, config=config,  # type: ignore[attr-defined]
-                                    clock=clock)
         mappers = type_mappers(library, operator.calibration, clock=clock)
     session = Session(SessionConfig.simulated(record_fps=record_fps), rig=sim.rig, hand_input=operator.hand,
                       wrist_input=operator.wrist, mappers=mappers, plan=plan, library=library,
