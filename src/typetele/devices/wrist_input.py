@@ -18,6 +18,7 @@ from __future__ import annotations
 import bisect
 import itertools
 import json
+import math
 import time
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
@@ -83,7 +84,8 @@ class WristStatus:
 
     Attributes:
         frames: samples received (live) or delivered (scripted, replay).
-        malformed: messages that were not valid protocol (bad JSON, shapes, numbers); skipped.
+        malformed: messages that were not valid protocol (bad JSON, shapes, numbers, implausible values or
+            jumps); skipped.
         foreign: well-formed JSON that is not this protocol (other type or version); skipped.
         clients: connected clients (live sources).
         age_s: seconds since the newest sample, ``None`` before the first.
@@ -358,18 +360,29 @@ class Clutch:
         self.target[side], self._anchor[side] = pose, None
 
     def update(self, side: str, controller: Pose | None, grip: float) -> Pose:
-        """Feed the controller pose and grip value of ``side``; returns its wrist target."""
+        """Feed the controller pose and grip value of ``side``; returns its wrist target.
+
+        The target stays finite whatever arrives: a non-finite controller pose or grip releases the
+        clutch, and a step whose result would not be finite (e.g. two huge, finite positions) is
+        skipped, the clutch re-engaging from the held target at the next valid pose.
+        """
         from typetele.control.rotations import quat_conj, quat_mul
 
-        held = grip >= (self.threshold - self.hysteresis if self.engaged(side) else self.threshold)
-        if controller is None or not held:
+        threshold = self.threshold - self.hysteresis if self.engaged(side) else self.threshold
+        held = math.isfinite(grip) and grip >= threshold
+        if controller is None or not held or not (np.isfinite(controller.pos).all()
+                                                  and np.isfinite(controller.quat).all()):
             self._anchor[side] = None
             return self.target[side]
         anchor = self._anchor[side]
         if anchor is None:
             self._anchor[side] = anchor = (controller, self.target[side])
         start_ctrl, start_target = anchor
-        delta_q = quat_mul(controller.quat, quat_conj(start_ctrl.quat))
-        self.target[side] = Pose(start_target.pos + self.scale * (controller.pos - start_ctrl.pos),
-                                 quat_mul(delta_q, start_target.quat))
+        with np.errstate(over="ignore", invalid="ignore"):
+            pos = start_target.pos + self.scale * (controller.pos - start_ctrl.pos)
+            quat = quat_mul(quat_mul(controller.quat, quat_conj(start_ctrl.quat)), start_target.quat)
+        if not (np.isfinite(pos).all() and np.isfinite(quat).all()):
+            self._anchor[side] = None
+            return self.target[side]
+        self.target[side] = Pose(pos, quat)
         return self.target[side]
