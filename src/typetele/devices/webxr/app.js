@@ -9,11 +9,18 @@ let socket = null;
 let seq = 0;
 let lastSend = 0;
 
+// The session token comes in this page's own URL (the one typetele prints); the socket presents it.
+const token = new URLSearchParams(location.search).get("token");
+
 function connect() {
   const scheme = location.protocol === "https:" ? "wss:" : "ws:";
-  socket = new WebSocket(`${scheme}//${location.host}${protocol.ws_path}`);
+  const query = `?${protocol.token_param}=${encodeURIComponent(token)}`;
+  socket = new WebSocket(`${scheme}//${location.host}${protocol.ws_path}${query}`);
   socket.onopen = () => socket.send(JSON.stringify({ type: "hello", version: protocol.version, agent: navigator.userAgent }));
-  socket.onclose = () => { show("disconnected; retrying..."); setTimeout(connect, 1000); };
+  socket.onclose = (e) => {
+    show(`disconnected${e.reason ? ` (${e.reason})` : ""}; retrying...`);
+    setTimeout(connect, 1000);
+  };
 }
 
 function buttonsOf(gamepad) {
@@ -54,6 +61,7 @@ async function enter(mode) {
 
 async function main() {
   protocol = await (await fetch("protocol.json")).json();
+  if (!token) { show("no session token: open the full URL typetele printed (it ends in ?token=...)"); return; }
   connect();
   if (!navigator.xr) { show("WebXR is not available (needs a headset browser and a secure context: https or localhost)"); return; }
   for (const [id, mode] of [["enter-vr", "immersive-vr"], ["enter-ar", "immersive-ar"]]) {
