@@ -1,53 +1,85 @@
 """Rokoko Studio custom streaming (JSON v3 over UDP) to wrist-frame fingertips.
 
-Wire format, one datagram per frame, plain UTF-8 JSON or an LZ4 frame of it
-(told apart by the LZ4 frame magic ``04 22 4D 18``)::
+Wire format, as Rokoko's own plugins (Blender, Unity, Unreal) read it: one datagram
+per frame, an LZ4 frame of UTF-8 JSON (plain JSON is accepted too; the two are told
+apart by the LZ4 frame magic ``04 22 4D 18``)::
 
-    {"version": 3, "fps": 100,
+    {"version": 3.0, "timecode": "...", "fps": 100.0,
      "scene": {"timestamp": 12.3,
-               "actors": [{"name": "Operator",
-                           "body": {"leftHand": {"position": {"x":..,"y":..,"z":..},
-                                                 "rotation": {"x":..,"y":..,"z":..,"w":..}},
-                                    "leftThumbProximal": {...}, ..., "leftLittleTip": {...},
-                                    "rightHand": {...}, ...}}]}}
+               "actors": [{"name": "Actor", "color": [r, g, b],
+                           "meta": {"hasGloves": true, "hasLeftGlove": true, "hasRightGlove": true,
+                                    "hasBody": true, "hasFace": false},
+                           "dimensions": {"totalHeight": .., "hipHeight": ..},
+                           "body": {"hip": {"position": {"x":..,"y":..,"z":..},
+                                            "rotation": {"x":..,"y":..,"z":..,"w":..}},
+                                    ... 63 bones ..., "rightLittleTip": {...}}}],
+               "props": []}}
 
-Positions are metres in Studio's Y-up world. Each finger has the bones
+Positions are metres in Unity's axes: **Y up, left-handed**. They are mirrored into a
+right-handed Z-up world with the Blender plugin's mapping ``(-x, -z, y)`` before any
+cross product; the wrist frame of :mod:`typetele.devices.hand_input` is then built
+from the bone positions (wrist, knuckles), so it does not depend on the world's
+orientation or on bone-axis conventions. Each finger has the bones
 ``<side><Finger>{Proximal, Medial, Distal, Tip}`` (Finger in Thumb, Index, Middle,
-Ring, Little). The wrist frame of :mod:`typetele.devices.hand_input` is built from
-the bone positions (wrist, knuckles), so it does not depend on Studio's world axes
-or bone-axis conventions.
+Ring, Little). Studio streams every hand bone even for an actor without gloves, so
+the actor is the one whose ``meta`` says it has gloves (or the one named), and a hand
+whose glove ``meta`` marks absent is invalid.
 
-Each job is one pure function (:func:`decode_payload`, :func:`select_actor`,
-:func:`hand_keypoints`, :func:`wrist_frame`, :func:`packet_to_frame`);
-:func:`encode_packet` is their inverse, for tests and simulated senders.
-:class:`RokokoReceiver` owns the socket and the thread.
+Each job is one pure function (:func:`decode_payload`, :func:`select_actor_entry`,
+:func:`glove_sides`, :func:`hand_keypoints`, :func:`wrist_frame`,
+:func:`packet_to_frame`); :func:`encode_packet` is their inverse, for simulated
+senders. :class:`RokokoReceiver` owns the socket and the thread; no datagram, however
+hostile, stops it (see :mod:`typetele.devices.bounded_payload` for the bounds).
 """
 
 from __future__ import annotations
 
 import json
+import math
+import reprlib
 import socket
 import threading
 import time
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 import numpy.typing as npt
 
+from typetele.devices.bounded_payload import PayloadError, PayloadLimits, decode_json_datagram, is_lz4_frame
 from typetele.devices.errors import DeviceError
 from typetele.devices.hand_input import N_FINGERS, HandFrame, InputStatus
 from typetele.devices.synthetic_hand import N_KEYPOINTS, TIP_ROWS
 from typetele.robots.fingers import SIDES, Side
 
 FloatArray = npt.NDArray[np.float64]
+DEFAULT_HOST = "127.0.0.1"
 DEFAULT_PORT = 14043
 LZ4_MAGIC = b"\x04\x22\x4d\x18"
 MAX_DATAGRAM = 65535
+LIMITS = PayloadLimits(max_datagram_bytes=MAX_DATAGRAM, max_bytes=1 << 20, max_depth=32, max_int_digits=20)
+MAX_COORDINATE_M = 1000.0  # no capture volume is larger; beyond it a bone is garbage
+MAX_REACH_M = 0.5  # no fingertip is this far from its wrist
 FINGER_BONES = ("Thumb", "Index", "Middle", "Ring", "Little")
 PARTS = ("Proximal", "Medial", "Distal", "Tip")
-DROP_REASONS = ("empty", "malformed", "truncated", "foreign", "no_hands")
+DROP_REASONS = ("empty", "oversize", "malformed", "truncated", "foreign", "no_hands", "internal")
+TRUNK_BONES = ("hip", "spine", "chest", "neck", "head")
+LIMB_BONES = {
+    side: (
+        f"{side}Shoulder",
+        f"{side}UpperArm",
+        f"{side}LowerArm",
+        f"{side}UpLeg",
+        f"{side}Leg",
+        f"{side}Foot",
+        f"{side}Toe",
+        f"{side}ToeEnd",
+    )
+    for side in SIDES
+}
+_brief = reprlib.Repr()
+_brief.maxstring, _brief.maxother, _brief.maxlist, _brief.maxdict = 40, 40, 6, 4
 
 
 def bone_names(side: Side) -> tuple[str, ...]:
@@ -56,6 +88,7 @@ def bone_names(side: Side) -> tuple[str, ...]:
 
 
 _BONES: dict[str, tuple[str, ...]] = {side: bone_names(side) for side in SIDES}
+BODY_BONES: tuple[str, ...] = (*TRUNK_BONES, *(b for side in SIDES for b in (*LIMB_BONES[side], *_BONES[side])))
 
 
 class PacketError(DeviceError):
@@ -66,40 +99,44 @@ class PacketError(DeviceError):
         self.reason = reason
 
 
+# --------------------------------------------------------------------------- axes
+
+
+def studio_to_right_handed(points: npt.ArrayLike) -> FloatArray:
+    """(..., 3) positions from Studio's left-handed Y-up axes to a right-handed Z-up world.
+
+    The Blender plugin's mapping ``(x, y, z) -> (-x, -z, y)``: a mirror (determinant -1).
+    """
+    p = np.asarray(points, dtype=np.float64)
+    return np.stack([-p[..., 0], -p[..., 2], p[..., 1]], axis=-1)
+
+
+def right_handed_to_studio(points: npt.ArrayLike) -> FloatArray:
+    """(..., 3) the inverse of :func:`studio_to_right_handed`: ``(x, y, z) -> (-x, z, -y)``."""
+    p = np.asarray(points, dtype=np.float64)
+    return np.stack([-p[..., 0], p[..., 2], -p[..., 1]], axis=-1)
+
+
 # --------------------------------------------------------------------------- pure protocol functions
 
 
 def is_lz4(data: bytes) -> bool:
     """Whether ``data`` starts like an LZ4 frame."""
-    return data[:4] == LZ4_MAGIC
+    return is_lz4_frame(data)
 
 
 def decode_payload(data: bytes) -> dict[str, Any]:
     """The JSON document of one datagram, decompressing LZ4 when the bytes say so.
 
-    Raises:
-        PacketError: ``empty``, ``truncated`` or ``malformed``.
-    """
-    if not data:
-        raise PacketError("empty", "zero-length datagram")
-    if is_lz4(data):
-        import lz4.frame
+    Bounded by :data:`LIMITS` (datagram and decompressed size, nesting, integer length).
 
-        try:
-            data = lz4.frame.decompress(data)
-        except RuntimeError as exc:
-            reason = "truncated" if "incomplete" in str(exc).lower() else "malformed"
-            raise PacketError(reason, f"LZ4 frame: {exc}") from None
+    Raises:
+        PacketError: ``empty``, ``oversize``, ``truncated``, ``malformed`` or ``foreign``.
+    """
     try:
-        text = data.decode("utf-8")
-    except UnicodeDecodeError as exc:
-        raise PacketError("malformed", f"neither LZ4 nor UTF-8 JSON ({exc.reason} at byte {exc.start})") from None
-    try:
-        doc = json.loads(text)
-    except json.JSONDecodeError as exc:
-        cut = exc.pos >= len(text.rstrip()) or exc.msg.startswith("Unterminated string")
-        reason = "truncated" if cut else "malformed"
-        raise PacketError(reason, f"JSON: {exc.msg} at {exc.pos} of {len(text)}") from None
+        doc = decode_json_datagram(data, LIMITS)
+    except PayloadError as exc:
+        raise PacketError(exc.reason, exc.detail) from None
     if not isinstance(doc, dict):
         raise PacketError("foreign", f"JSON {type(doc).__name__}, expected an object")
     return doc
@@ -109,58 +146,89 @@ def _is_v3(version: Any) -> bool:
     if isinstance(version, bool):
         return False
     if isinstance(version, (int, float)):
-        return int(version) == 3
-    return isinstance(version, str) and version.strip().split(",")[0].split(".")[0] == "3"
+        return math.isfinite(version) and math.floor(version) == 3
+    return isinstance(version, str) and version[:8].strip().replace(",", ".").split(".")[0] == "3"
 
 
-def select_actor(doc: Mapping[str, Any], actor: str | None = None) -> Mapping[str, Any]:
-    """The ``body`` of the named actor (default: the first actor with any hand bones).
+def glove_sides(actor: Mapping[str, Any]) -> tuple[Side, ...]:
+    """The sides whose glove the actor's ``meta`` marks present (``hasLeftGlove``, ``hasRightGlove``).
+
+    A side's own flag wins; without it, ``hasGloves`` counts for both. No ``meta``: no gloves.
+    """
+    meta = actor.get("meta")
+    if not isinstance(meta, dict):
+        return ()
+    both = meta.get("hasGloves")
+    return tuple(side for side in SIDES if meta.get(f"has{side.capitalize()}Glove", both) is True)
+
+
+def select_actor_entry(doc: Mapping[str, Any], actor: str | None = None) -> Mapping[str, Any]:
+    """The actor object (``name``, ``meta``, ``body``, ...): the one named, else the first with gloves.
 
     Raises:
-        PacketError: ``foreign`` for a document that is not Studio JSON v3 or lacks the actor,
-            ``no_hands`` when no actor has hand bones.
+        PacketError: ``foreign`` for a document that is not Studio JSON v3 or lacks the named
+            actor, ``no_hands`` when no actor has gloves.
     """
     if not _is_v3(doc.get("version")):
-        raise PacketError("foreign", f"version {doc.get('version')!r}, expected Rokoko JSON v3")
+        raise PacketError("foreign", f"version {_brief.repr(doc.get('version'))}, expected Rokoko JSON v3")
     scene = doc.get("scene")
     actors = scene.get("actors") if isinstance(scene, dict) else None
     if not isinstance(actors, list):
         raise PacketError("foreign", "no scene.actors list")
-    bodies = [(a.get("name"), a.get("body")) for a in actors if isinstance(a, dict) and isinstance(a.get("body"), dict)]
+    entries = [a for a in actors if isinstance(a, dict) and isinstance(a.get("body"), dict)]
+    names = _brief.repr([a.get("name") for a in entries])
     if actor is not None:
-        for name, body in bodies:
-            if name == actor:
-                return body
-        raise PacketError("foreign", f"no actor {actor!r}; actors: {[n for n, _ in bodies]}")
-    for _, body in bodies:
-        if any(_BONES[side][0] in body for side in SIDES):
-            return body
-    raise PacketError("no_hands", "no actor has leftHand or rightHand bones")
+        for entry in entries:
+            if entry.get("name") == actor:
+                return entry
+        raise PacketError("foreign", f"no actor {actor!r}; actors: {names}")
+    for entry in entries:
+        if glove_sides(entry):
+            return entry
+    raise PacketError("no_hands", f"no actor has gloves (meta.hasGloves); actors: {names}")
 
 
-def _vector(entry: Any, keys: str) -> list[float] | None:
-    if not isinstance(entry, dict):
+def select_actor(doc: Mapping[str, Any], actor: str | None = None) -> Mapping[str, Any]:
+    """The ``body`` of :func:`select_actor_entry`'s actor."""
+    return select_actor_entry(doc, actor)["body"]
+
+
+_NUMBER_TYPES = (int, float)  # compared by type(): bool is not a coordinate
+
+
+def _position(entry: Any) -> tuple[float, float, float] | None:
+    try:
+        values = entry["position"]
+        out = (values["x"], values["y"], values["z"])
+    except (KeyError, TypeError, IndexError):
         return None
-    values = entry.get("position" if keys == "xyz" else "rotation")
-    if not isinstance(values, dict):
-        return None
-    out = [values.get(k) for k in keys]
-    if not all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in out):
-        return None
-    return out  # type: ignore[return-value]
+    if type(out[0]) in _NUMBER_TYPES and type(out[1]) in _NUMBER_TYPES and type(out[2]) in _NUMBER_TYPES:
+        return out
+    return None
 
 
 def hand_keypoints(body: Mapping[str, Any], side: Side) -> FloatArray | None:
-    """(21, 3) m world positions of one hand's bones, or ``None`` if any bone is missing or bad."""
-    rows = [_vector(body.get(name), "xyz") for name in _BONES[side]]
-    if any(r is None for r in rows):
+    """(21, 3) m positions of one hand's bones in a right-handed Z-up world, or ``None``.
+
+    ``None`` when any bone is missing, not a finite number, or beyond
+    :data:`MAX_COORDINATE_M`. Studio's left-handed positions are mirrored by
+    :func:`studio_to_right_handed`.
+    """
+    rows = [_position(body.get(name)) for name in _BONES[side]]
+    if None in rows:
         return None
-    points = np.array(rows, dtype=np.float64)
-    return points if np.all(np.isfinite(points)) else None
+    points = np.array(rows, dtype=np.float64)  # integers are at most LIMITS.max_int_digits long
+    if not np.all(np.abs(points) <= MAX_COORDINATE_M):  # NaN fails the comparison too
+        return None
+    return studio_to_right_handed(points)
+
+
+def _cross(a: FloatArray, b: FloatArray) -> FloatArray:
+    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]])
 
 
 def wrist_frame(keypoints: FloatArray, side: Side) -> tuple[FloatArray, FloatArray]:
-    """World pose of the wrist frame from a hand's (21, 3) keypoints: ``(origin (3,), world_R_wrist (3, 3))``.
+    """World pose of the wrist frame from a hand's (21, 3) right-handed keypoints: ``(origin (3,), R (3, 3))``.
 
     +x: wrist to middle knuckle; +z: dorsal (from the index and little knuckles and
     the side); +y = z x x. Returns NaNs for a degenerate (collapsed) hand.
@@ -168,35 +236,56 @@ def wrist_frame(keypoints: FloatArray, side: Side) -> tuple[FloatArray, FloatArr
     origin = keypoints[0]
     x = keypoints[9] - origin
     across = keypoints[5] - keypoints[17]  # little knuckle to index knuckle: towards the thumb
-    z = np.cross(x, across) if side == "right" else np.cross(across, x)
-    x_norm, z_norm = np.linalg.norm(x), np.linalg.norm(z)
-    if x_norm < 1e-6 or z_norm < 1e-9:
+    z = _cross(x, across) if side == "right" else _cross(across, x)
+    x_norm, z_norm = float(np.sqrt(x @ x)), float(np.sqrt(z @ z))
+    if not (1e-6 < x_norm < np.inf and 1e-9 < z_norm < np.inf):
         return origin, np.full((3, 3), np.nan)
     x, z = x / x_norm, z / z_norm
-    return origin, np.stack([x, np.cross(z, x), z], axis=1)
+    return origin, np.stack([x, _cross(z, x), z], axis=1)
 
 
 def to_wrist_frame(keypoints: FloatArray, side: Side) -> FloatArray:
-    """(5, 3) m fingertips in the wrist frame from (21, 3) world keypoints."""
+    """(5, 3) m fingertips in the wrist frame from (21, 3) right-handed world keypoints."""
     origin, rot = wrist_frame(keypoints, side)
     return (keypoints[TIP_ROWS] - origin) @ rot
+
+
+def _plausible_tips(body: Mapping[str, Any], side: Side) -> FloatArray | None:
+    points = hand_keypoints(body, side)
+    if points is None:
+        return None
+    tips = to_wrist_frame(points, side)
+    if not np.all(np.einsum("ij,ij->i", tips, tips) <= MAX_REACH_M**2):  # NaN fails the comparison too
+        return None
+    return tips
 
 
 def packet_to_frame(data: bytes, timestamp: float, actor: str | None = None) -> HandFrame:
     """One datagram to a :class:`HandFrame` stamped ``timestamp``.
 
+    A hand is valid when its glove is present (``meta``), all its 21 bones are finite
+    and its fingertips lie within :data:`MAX_REACH_M` of the wrist.
+
     Raises:
         PacketError: the datagram cannot be used (see ``DROP_REASONS``).
     """
-    body = select_actor(decode_payload(data), actor)
-    hands: dict[str, FloatArray | None] = {}
-    for side in SIDES:
-        points = hand_keypoints(body, side)
-        tips = to_wrist_frame(points, side) if points is not None else None
-        hands[side] = tips if tips is not None and np.all(np.isfinite(tips)) else None
+    entry = select_actor_entry(decode_payload(data), actor)
+    gloves = glove_sides(entry)
+    if not gloves:
+        raise PacketError("no_hands", f"actor {_brief.repr(entry.get('name'))} has no gloves (meta)")
+    body = entry["body"]
+    hands = {side: _plausible_tips(body, side) if side in gloves else None for side in SIDES}
     if hands["left"] is None and hands["right"] is None:
-        raise PacketError("no_hands", "neither hand has all 21 bones with finite positions")
+        raise PacketError("no_hands", "no gloved hand has all 21 bones at finite, plausible positions")
     return HandFrame.from_hands(timestamp, left=hands["left"], right=hands["right"])
+
+
+def _bone(position: npt.ArrayLike, quat_wxyz: npt.ArrayLike) -> dict[str, dict[str, float]]:
+    p, q = np.asarray(position, dtype=np.float64), np.asarray(quat_wxyz, dtype=np.float64)
+    return {
+        "position": {"x": float(p[0]), "y": float(p[1]), "z": float(p[2])},
+        "rotation": {"x": float(q[1]), "y": float(q[2]), "z": float(q[3]), "w": float(q[0])},
+    }
 
 
 def encode_packet(
@@ -205,29 +294,48 @@ def encode_packet(
     actor: str = "Operator",
     timestamp: float = 0.0,
     rotations: Mapping[str, FloatArray] | None = None,
+    gloves: Iterable[Side] | None = None,
     compress: bool = False,
 ) -> bytes:
-    """A Studio JSON v3 datagram from world keypoints per side ((21, 3) m, Y-up).
+    """A Studio JSON v3 datagram from right-handed world keypoints per side ((21, 3) m).
 
-    ``rotations`` gives each side's bone quaternions (21, 4) wxyz (identity by default).
+    The keypoints are mirrored into Studio's left-handed Y-up axes
+    (:func:`right_handed_to_studio`). ``rotations`` gives each side's bone quaternions
+    (21, 4) wxyz, in Studio's axes, written as given (identity by default). ``gloves``
+    (default: the sides in ``hands``) sets ``meta``. Like Studio, all 63 bones are
+    written: a side without keypoints and the rest of the body sit at the origin.
     """
-    body: dict[str, Any] = {}
+    identity = np.tile([1.0, 0.0, 0.0, 0.0], (N_KEYPOINTS, 1))
+    body = {name: _bone((0.0, 0.0, 0.0), identity[0]) for name in BODY_BONES}
     for side, points in hands.items():
-        points = np.asarray(points, dtype=np.float64).reshape(N_KEYPOINTS, 3)
-        quats = (
-            np.asarray(rotations[side])
-            if rotations and side in rotations
-            else np.tile([1.0, 0, 0, 0], (N_KEYPOINTS, 1))
-        )
-        for name, p, q in zip(_BONES[side], points, quats, strict=True):
-            body[name] = {
-                "position": {"x": float(p[0]), "y": float(p[1]), "z": float(p[2])},
-                "rotation": {"x": float(q[1]), "y": float(q[2]), "z": float(q[3]), "w": float(q[0])},
-            }
+        studio = right_handed_to_studio(np.asarray(points, dtype=np.float64).reshape(N_KEYPOINTS, 3))
+        quats = np.asarray(rotations[side]) if rotations and side in rotations else identity
+        for name, p, q in zip(_BONES[side], studio, quats, strict=True):
+            body[name] = _bone(p, q)
+    gloved = set(hands if gloves is None else gloves)
     doc = {
-        "version": 3,
-        "fps": 100,
-        "scene": {"timestamp": timestamp, "actors": [{"name": actor, "body": body}], "props": []},
+        "version": 3.0,
+        "timecode": "00:00:00:00",
+        "fps": 100.0,
+        "scene": {
+            "timestamp": timestamp,
+            "actors": [
+                {
+                    "name": actor,
+                    "color": [255, 128, 0],
+                    "meta": {
+                        "hasGloves": bool(gloved),
+                        "hasLeftGlove": "left" in gloved,
+                        "hasRightGlove": "right" in gloved,
+                        "hasBody": False,
+                        "hasFace": False,
+                    },
+                    "dimensions": {"totalHeight": 1.8, "hipHeight": 1.0},
+                    "body": body,
+                }
+            ],
+            "props": [],
+        },
     }
     raw = json.dumps(doc).encode("utf-8")
     if compress:
@@ -242,7 +350,10 @@ def encode_packet(
 
 @dataclass(frozen=True)
 class ReceiverCounters:
-    """Datagram counts of a :class:`RokokoReceiver`; ``dropped`` by reason."""
+    """Datagram counts of a :class:`RokokoReceiver`; every datagram is a frame or one drop.
+
+    ``packets == frames + dropped_total``; ``dropped`` by reason (see ``DROP_REASONS``).
+    """
 
     packets: int
     frames: int
@@ -256,15 +367,17 @@ class ReceiverCounters:
 class RokokoReceiver:
     """Listens for Rokoko Studio datagrams on a thread and keeps the newest frame.
 
-    Bad datagrams are counted by reason and skipped; the thread never dies of one.
-    Frames are stamped with ``clock()`` at receipt; a frame older than
-    ``stale_after_s`` makes :meth:`status` report stale.
+    Binds ``127.0.0.1`` unless ``host`` says otherwise (``0.0.0.0`` or a LAN address
+    when Studio runs on another machine). Every datagram is counted, as a frame or a
+    drop by reason, and the thread goes on whatever arrives (an unforeseen error is
+    counted as ``internal``). Frames are stamped with ``clock()`` at receipt; a frame
+    older than ``stale_after_s`` makes :meth:`status` report stale.
     """
 
     def __init__(
         self,
         *,
-        host: str = "0.0.0.0",
+        host: str = DEFAULT_HOST,
         port: int = DEFAULT_PORT,
         actor: str | None = None,
         stale_after_s: float = 0.25,
@@ -289,6 +402,11 @@ class RokokoReceiver:
         """The bound port (the real one when constructed with ``port=0``)."""
         return self._sock.getsockname()[1] if self._sock is not None else self._port
 
+    @property
+    def alive(self) -> bool:
+        """Whether the receiving thread is running."""
+        return self._thread is not None and self._thread.is_alive()
+
     def start(self) -> None:
         """Bind the socket and start the receiving thread."""
         if self._thread is not None:
@@ -296,11 +414,12 @@ class RokokoReceiver:
         sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
         try:
             sock.bind((self.host, self._port))
-        except OSError as exc:
+        except (OSError, OverflowError) as exc:
             sock.close()
             raise DeviceError(
                 f"cannot listen for Rokoko Studio on {self.host}:{self._port}: {exc}. "
-                "Is another receiver running? Choose another --port and set it in Studio's custom streaming."
+                "Is another receiver running? Choose another --port (or --host) and set it in Studio's "
+                "custom streaming."
             ) from exc
         sock.settimeout(0.05)
         self._sock = sock
@@ -326,21 +445,29 @@ class RokokoReceiver:
         self.stop()
 
     def handle(self, data: bytes) -> HandFrame | None:
-        """Process one datagram (what the thread does with each); returns the frame or ``None``."""
-        now = self._clock()
+        """Process one datagram (what the thread does with each); returns the frame or ``None``.
+
+        Never raises: a datagram that cannot be used is counted by reason.
+        """
         try:
-            frame = packet_to_frame(data, now, self.actor)
+            frame = packet_to_frame(data, self._clock(), self.actor)
         except PacketError as exc:
-            with self._lock:
-                self._packets += 1
-                self._dropped[exc.reason] += 1
-                self.last_error = str(exc)
+            self._drop(exc.reason, str(exc))
+            return None
+        except Exception as exc:  # a bug or an input no bound foresaw: count it, keep listening
+            self._drop("internal", f"rokoko packet dropped (internal): {type(exc).__name__}: {_brief.repr(exc)}")
             return None
         with self._lock:
             self._packets += 1
             self._frames += 1
             self._latest = frame
         return frame
+
+    def _drop(self, reason: str, message: str) -> None:
+        with self._lock:
+            self._packets += 1
+            self._dropped[reason] += 1
+            self.last_error = message
 
     def _run(self) -> None:
         sock = self._sock
@@ -361,8 +488,24 @@ class RokokoReceiver:
             return self._latest
 
     def counters(self) -> ReceiverCounters:
+        """Counts so far: datagrams, frames and drops by reason."""
         with self._lock:
             return ReceiverCounters(packets=self._packets, frames=self._frames, dropped=dict(self._dropped))
+
+    @property
+    def packets(self) -> int:
+        """Datagrams received so far (frames plus drops)."""
+        return self.counters().packets
+
+    @property
+    def frames(self) -> int:
+        """Datagrams that gave a frame."""
+        return self.counters().frames
+
+    @property
+    def dropped(self) -> Mapping[str, int]:
+        """Datagrams dropped, by reason (``DROP_REASONS``)."""
+        return self.counters().dropped
 
     def status(self) -> InputStatus:
         with self._lock:
@@ -372,8 +515,12 @@ class RokokoReceiver:
 
 
 __all__ = [
+    "BODY_BONES",
+    "DEFAULT_HOST",
     "DEFAULT_PORT",
     "DROP_REASONS",
+    "LIMITS",
+    "MAX_REACH_M",
     "N_FINGERS",
     "PacketError",
     "ReceiverCounters",
@@ -381,10 +528,14 @@ __all__ = [
     "bone_names",
     "decode_payload",
     "encode_packet",
+    "glove_sides",
     "hand_keypoints",
     "is_lz4",
     "packet_to_frame",
+    "right_handed_to_studio",
     "select_actor",
+    "select_actor_entry",
+    "studio_to_right_handed",
     "to_wrist_frame",
     "wrist_frame",
 ]
