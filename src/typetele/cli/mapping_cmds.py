@@ -66,9 +66,13 @@ def calibrate(
     hands: str = typer.Option("both", help="Hands to calibrate: both, left, right."),
     settle: float = typer.Option(2.0, help="Seconds to take each pose before recording."),
     window: float = typer.Option(1.0, help="Seconds recorded per pose (moving frames are left out)."),
-    host: str = typer.Option("0.0.0.0", help="Rokoko: address to listen on."),
+    host: str = typer.Option(
+        "127.0.0.1", "--host", help="Rokoko: address to listen on (0.0.0.0: every interface, for Studio on another PC)."
+    ),
     port: int = typer.Option(14043, help="Rokoko: UDP port of Studio's custom streaming."),
-    actor: str | None = typer.Option(None, help="Rokoko: actor name (default: the first with hands)."),
+    actor: str | None = typer.Option(
+        None, "--actor", metavar="NAME", help="Rokoko: actor name (default: the first whose meta says it has gloves)."
+    ),
     record: Path | None = typer.Option(None, help="Also save the captured stream here (to replay later)."),
     json_output: bool = typer.Option(False, "--json", help="End with one JSON line of the result."),
 ) -> None:
@@ -137,9 +141,13 @@ def map_hands(
     library: list[Path] = typer.Option([], "--library", help="Extra type library folder (repeatable)."),
     duration: float = typer.Option(10.0, help="Seconds to run (0: until Ctrl-C)."),
     rate: float = typer.Option(5.0, help="Lines shown per second."),
-    host: str = typer.Option("0.0.0.0", help="Rokoko: address to listen on."),
+    host: str = typer.Option(
+        "127.0.0.1", "--host", help="Rokoko: address to listen on (0.0.0.0: every interface, for Studio on another PC)."
+    ),
     port: int = typer.Option(14043, help="Rokoko: UDP port of Studio's custom streaming."),
-    actor: str | None = typer.Option(None, help="Rokoko: actor name (default: the first with hands)."),
+    actor: str | None = typer.Option(
+        None, "--actor", metavar="NAME", help="Rokoko: actor name (default: the first whose meta says it has gloves)."
+    ),
     json_output: bool = typer.Option(False, "--json", help="End with one JSON line of the last targets."),
 ) -> None:
     """Map the hand input through a type and show live ratios and joint targets."""
