@@ -159,6 +159,7 @@ def _check(frame) -> None:
             assert np.all(np.isfinite(tips)) and np.linalg.norm(tips, axis=1).max() <= MAX_REACH_M
 
 
+@pytest.mark.slow
 def test_parser_survives_100k_mutated_packets(corpus):
     mutator = Mutator(corpus, seed=11)
     reasons: dict[str, int] = {}
