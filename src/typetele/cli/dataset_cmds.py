@@ -17,7 +17,7 @@ def info(
     path: Path = typer.Argument(..., help="A dataset store (a .zarr folder)."),
     json_output: bool = typer.Option(False, "--json", help="End with one JSON line of the summary."),
 ) -> None:
-    """Episodes, frames, arrays and metadata of a dataset."""
+    """Episodes, frames, arrays and metadata of a dataset (committed episodes only)."""
     from typetele.record.reader import DatasetReader
 
     summary = DatasetReader(path).info()
@@ -25,6 +25,9 @@ def info(
     typer.echo(f"{summary['path']}: {summary['num_episodes']} episodes, {summary['num_frames']} frames, "
                f"{summary['disk_mb']} MB, {meta['fps']} fps, library {meta.get('library_version')}")
     typer.echo(f"type ids: {', '.join(meta.get('type_ids', [])) or '(none)'}")
+    if summary["uncommitted_frames"]:
+        typer.echo(f"uncommitted: {summary['uncommitted_frames']} frames past the last episode (an episode "
+                   "never committed; the next writer drops them)")
     for name, array in summary["arrays"].items():
         typer.echo(f"  data/{name:<12} {tuple(array['shape'])} {array['dtype']}")
     for episode in summary["episodes"]:

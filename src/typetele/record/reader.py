@@ -10,10 +10,9 @@ import numpy as np
 
 from typetele.record.errors import DatasetError
 from typetele.record.frame import RecordFrame
-from typetele.record.layout import DATASET_FORMAT, register_image_codecs
-from typetele.record.writer import TYPE_NONE, valid_episode_ends
-
-_REQUIRED = ("point_cloud", "state", "action", "timestamp", "type_code")
+from typetele.record.layout import register_image_codecs
+from typetele.record.store import damage_named, open_store
+from typetele.record.writer import TYPE_NONE
 
 
 @dataclass(frozen=True)
@@ -35,7 +34,9 @@ class Episode:
 
     def array(self, name: str) -> np.ndarray:
         """The episode's rows of ``data/<name>`` (e.g. ``"state"``: (T, 44) float32)."""
-        return self._reader._data(name)[self.start : self.stop]
+        array = self._reader._data(name)
+        with damage_named(self._reader.path, f"data/{name}"):
+            return array[self.start : self.stop]
 
     @property
     def duration_s(self) -> float:
@@ -51,36 +52,33 @@ class DatasetReader:
     """A dataset store opened for reading.
 
     Raises:
-        DatasetError: the path is not a TypeTele dataset, naming the path and the problem.
+        DatasetError: the path is not a TypeTele dataset, or a damaged one: one line naming the path and
+            the problem (:func:`typetele.record.store.open_store`).
     """
 
     def __init__(self, path: Path | str) -> None:
-        import zarr
-
         self.path = Path(path)
         register_image_codecs()
-        if not (self.path / ".zgroup").exists() and not (self.path / "zarr.json").exists():
-            raise DatasetError(str(self.path), "no zarr group here (expected a dataset written by typetele)")
-        self._root = zarr.open_group(store=str(self.path), mode="r")
-        self.metadata: dict[str, Any] = self._root.attrs.asdict()
-        if self.metadata.get("format") != DATASET_FORMAT:
-            raise DatasetError(str(self.path), f"not a TypeTele dataset (format {self.metadata.get('format')!r})")
-        for name in _REQUIRED:
-            if name not in self._root["data"]:
-                raise DatasetError(str(self.path), f"missing array data/{name}")
-        n_data = min(self._data(n).shape[0] for n in self.array_names)
-        ends = np.asarray(self._root["meta"]["episode_ends"][:], dtype=np.int64)
-        self.episode_ends = ends[: valid_episode_ends(ends, n_data)]
+        layout = open_store(self.path, "r")
+        self._root = layout.root
+        self._arrays = dict(layout.arrays)
+        with damage_named(self.path, "group data/"):
+            self._names = tuple(sorted(self._root["data"].array_keys()))
+        self.metadata: dict[str, Any] = layout.attrs
+        self.episode_ends = layout.ends
+        self.uncommitted_frames = layout.uncommitted_frames
 
     def _data(self, name: str) -> Any:
-        try:
-            return self._root["data"][name]
-        except KeyError:
-            raise DatasetError(str(self.path), f"no array data/{name}; it has {', '.join(self.array_names)}") from None
+        if name not in self._arrays:
+            if name not in self.array_names:
+                raise DatasetError(str(self.path), f"no array data/{name}; it has {', '.join(self.array_names)}")
+            with damage_named(self.path, f"data/{name}"):
+                self._arrays[name] = self._root["data"][name]
+        return self._arrays[name]
 
     @property
     def array_names(self) -> tuple[str, ...]:
-        return tuple(sorted(self._root["data"].array_keys()))
+        return self._names
 
     @property
     def fps(self) -> float:
@@ -100,7 +98,7 @@ class DatasetReader:
 
     @property
     def has_rgb(self) -> bool:
-        return "img" in self.array_names
+        return "img" in self._arrays
 
     def decode_types(self, codes: np.ndarray) -> tuple[str | None, str | None]:
         """(left, right) type ids of a (2,) code row."""
@@ -125,25 +123,35 @@ class DatasetReader:
         if not 0 <= index < len(ep):
             raise DatasetError(str(self.path), f"frame {index} out of range; episode {episode} has {len(ep)}")
         i = ep.start + index
-        rgb = self._data("img")[i] if self.has_rgb else None
-        return RecordFrame(
-            point_cloud=self._data("point_cloud")[i],
-            state=self._data("state")[i],
-            action=self._data("action")[i],
-            types=self.decode_types(self._data("type_code")[i]),
-            timestamp=float(self._data("timestamp")[i]),
-            rgb=rgb,
-        )
+        with damage_named(self.path, f"frame {index} of episode {ep.index}"):
+            return RecordFrame(
+                point_cloud=self._data("point_cloud")[i],
+                state=self._data("state")[i],
+                action=self._data("action")[i],
+                types=self.decode_types(self._data("type_code")[i]),
+                timestamp=float(self._data("timestamp")[i]),
+                rgb=self._data("img")[i] if self.has_rgb else None,
+            )
 
     def disk_bytes(self) -> int:
         """Bytes of all files of the store."""
         return sum(p.stat().st_size for p in self.path.rglob("*") if p.is_file())
 
     def info(self) -> dict[str, Any]:
-        """A JSON-able summary: metadata, arrays with shapes and dtypes, episodes with lengths and durations."""
-        arrays = {n: {"shape": list(self._data(n).shape), "dtype": str(self._data(n).dtype)} for n in self.array_names}
-        episodes = [{"index": e.index, "frames": len(e), "duration_s": round(e.duration_s, 4)} for e in self.episodes()]
+        """A JSON-able summary of the committed episodes: metadata, arrays (committed rows, dtypes), episodes.
+
+        ``uncommitted_frames`` counts rows past the last committed episode (a killed or open one).
+
+        Raises:
+            DatasetError: a chunk it reads (timestamps) is damaged.
+        """
+        n = self.num_frames
+        arrays = {name: {"shape": [n, *self._data(name).shape[1:]], "dtype": str(self._data(name).dtype)}
+                  for name in self.array_names}
+        episodes = [{"index": e.index, "frames": len(e), "duration_s": round(e.duration_s, 4)}
+                    for e in self.episodes()]
         meta = {k: v for k, v in self.metadata.items() if k not in ("state_fields", "action_fields")}
-        return {"path": str(self.path), "num_episodes": self.num_episodes, "num_frames": self.num_frames,
-                "disk_mb": round(self.disk_bytes() / 1e6, 3), "metadata": meta,
-                "state_fields": self.metadata.get("state_fields"), "arrays": arrays, "episodes": episodes}
+        return {"path": str(self.path), "num_episodes": self.num_episodes, "num_frames": n,
+                "uncommitted_frames": self.uncommitted_frames, "disk_mb": round(self.disk_bytes() / 1e6, 3),
+                "metadata": meta, "state_fields": self.metadata.get("state_fields"), "arrays": arrays,
+                "episodes": episodes}

@@ -1,13 +1,15 @@
 """The crash-safe dataset writer: whole episodes appended to a zarr store, or none of them.
 
-Frames of the open episode are written past the committed end of the ``data/``
-arrays, a chunk at a time (RGB every frame, low-dimensional arrays at the end);
-``meta/episode_ends`` is extended only after all of them are on disk, so it
-never references a half-written episode. Every file is replaced atomically
-(zarr's local store writes a temporary file and renames it). Opening a store
-repairs what a killed writer left: trailing ``episode_ends`` that are not
-increasing or point past the data are dropped, data past the last end is
-truncated, and leftover temporary files are removed.
+A new store is built beside its path and renamed into place once complete
+(:func:`typetele.record.store.create_atomically`), so a killed creator leaves no
+store or a whole one. Frames of the open episode are written past the committed
+end of the ``data/`` arrays, a chunk at a time (RGB every frame, low-dimensional
+arrays at the end); ``meta/episode_ends`` is extended only after all of them are
+on disk, so it never references a half-written episode. Every file is replaced
+atomically (zarr's local store writes a temporary file and renames it). Opening
+a store checks it (:func:`typetele.record.store.open_store`) and repairs what a
+killed writer left: a trailing ``episode_ends`` entry still 0 is dropped, data
+past the last end is truncated, and leftover temporary files are removed.
 
 Durability is against a killed process (the OS page cache survives it), not a
 power cut: nothing is fsync-ed.
@@ -24,7 +26,6 @@ import numpy as np
 from typetele.record.errors import DatasetError, FrameError
 from typetele.record.frame import N_POINTS, STATE_DIM, STATE_FIELDS, RecordFrame
 from typetele.record.layout import (
-    DATASET_FORMAT,
     DATASET_VERSION,
     ArraySpec,
     array_specs,
@@ -32,8 +33,11 @@ from typetele.record.layout import (
     register_image_codecs,
     rgb_codec_name,
 )
+from typetele.record.store import StoreLayout, check_new_path, create_atomically, is_store, open_store
 
 TYPE_NONE = -1
+AS_STORED: Any = "as stored"  # ``rgb_shape`` default: an existing store's, (480, 640) for a new one
+NEW_RGB_SHAPE = (480, 640)
 
 
 def _open_group(path: Path, mode: str) -> Any:
@@ -51,12 +55,61 @@ def _remove_partial_files(path: Path) -> int:
     return count
 
 
-def valid_episode_ends(ends: np.ndarray, n_data: int) -> int:
-    """How many leading entries of ``ends`` are a valid episode index: strictly increasing, > 0, <= ``n_data``."""
-    ends = np.asarray(ends, dtype=np.int64)
-    ok = (ends > np.concatenate([[0], ends[:-1]])) & (ends <= n_data)
-    bad = np.flatnonzero(~ok)
-    return int(bad[0]) if len(bad) else len(ends)
+def _size(shape: tuple[int, int] | None) -> str:
+    return "no RGB images" if shape is None else f"{shape[0]}x{shape[1]} (HxW) RGB images"
+
+
+def check_appendable(
+    layout: StoreLayout,
+    path: Path,
+    *,
+    fps: float | None = None,
+    num_points: int | None = None,
+    rgb_shape: tuple[int, int] | None = AS_STORED,
+) -> None:
+    """Refuse, before anything is recorded, to append frames another store's shapes or rate cannot hold.
+
+    ``None`` (``AS_STORED`` for ``rgb_shape``) accepts what the store holds.
+
+    Raises:
+        DatasetError: naming the store's value and the requested one.
+    """
+    attrs = layout.attrs
+    if attrs.get("format_version") != DATASET_VERSION:
+        raise DatasetError(str(path), f"dataset format version {attrs.get('format_version')!r}; "
+                                      f"this writer knows {DATASET_VERSION}")
+    if fps is not None and abs(float(attrs["fps"]) - fps) > 1e-9:
+        raise DatasetError(str(path), f"recorded at {attrs['fps']} fps; cannot append at {fps} fps")
+    if num_points is not None and int(attrs["num_points"]) != num_points:
+        raise DatasetError(str(path), f"holds {attrs['num_points']} points per cloud; cannot append clouds of "
+                                      f"{num_points} points (record into a new store)")
+    if rgb_shape is not AS_STORED:
+        stored = None if attrs["rgb_shape"] is None else tuple(attrs["rgb_shape"][:2])
+        wanted = None if rgb_shape is None else (int(rgb_shape[0]), int(rgb_shape[1]))
+        if stored != wanted:
+            raise DatasetError(str(path), f"holds {_size(stored)}; cannot append {_size(wanted)} "
+                                          "(use the store's camera size, or record into a new store)")
+
+
+def check_can_record(
+    path: Path | str,
+    *,
+    fps: float | None = None,
+    num_points: int | None = None,
+    rgb_shape: tuple[int, int] | None = AS_STORED,
+) -> None:
+    """Check, without writing, that an :class:`EpisodeWriter` with these settings can open ``path``.
+
+    Cheap: call it before a slow model load. A missing path, or an empty folder, is fine.
+
+    Raises:
+        DatasetError: the path holds something else, a damaged store, or a store of other shapes or rate.
+    """
+    path = Path(path)
+    if is_store(path):
+        check_appendable(open_store(path, "r"), path, fps=fps, num_points=num_points, rgb_shape=rgb_shape)
+    else:
+        check_new_path(path)
 
 
 class EpisodeWriter:
@@ -65,16 +118,21 @@ class EpisodeWriter:
     Not thread-safe: one thread (the recorder's) calls it.
 
     Args:
-        path: the store directory (created when missing).
+        path: the store directory (created, atomically, when missing).
         fps: frame rate recorded in the metadata; ``None`` keeps an existing store's (15 for a new one).
         num_points: points per cloud; ``None``: as stored (4096 for a new one).
-        rgb_shape: (H, W) of the RGB images, or ``None`` for no RGB. Ignored for an existing store.
+        rgb_shape: (H, W) of the RGB images, or ``None`` for no RGB; by default an existing store's
+            ((480, 640) for a new one). An existing store of another size is refused.
         rgb_codec: ``"jpeg"`` (each frame a JPEG of ``jpeg_quality``) or ``"lossless"`` (Blosc/zstd);
             ignored for an existing store.
         state_fields: the 44 names of state and action values.
         metadata: extra root attributes for a new store (JSON values).
         checkpoint: called with ``"frame_written"`` and ``"data_written"`` (before the episode is
             committed); a hook for crash tests.
+
+    Raises:
+        DatasetError: the path holds something else or a damaged store (one line saying what), or a
+            store whose rate or shapes differ from those asked for.
     """
 
     def __init__(
@@ -83,7 +141,7 @@ class EpisodeWriter:
         *,
         fps: float | None = None,
         num_points: int | None = None,
-        rgb_shape: tuple[int, int] | None = (480, 640),
+        rgb_shape: tuple[int, int] | None = AS_STORED,
         rgb_codec: str = "jpeg",
         jpeg_quality: int = 90,
         state_fields: Sequence[str] = STATE_FIELDS,
@@ -93,27 +151,28 @@ class EpisodeWriter:
         self.path = Path(path)
         self._checkpoint = checkpoint
         register_image_codecs()
-        if (self.path / ".zgroup").exists():
-            self._root = _open_group(self.path, "r+")
-            self._check_existing(fps, num_points)
-        else:
-            if self.path.exists() and any(self.path.iterdir()):
-                raise DatasetError(str(self.path), "exists and is not a TypeTele dataset (no .zgroup); pick a new path")
+        if not is_store(self.path):
+            check_new_path(self.path)
             if len(state_fields) != STATE_DIM:
                 raise FrameError(f"state_fields: expected {STATE_DIM} names, got {len(state_fields)}")
             codec = rgb_codec_name(rgb_codec, jpeg_quality)
-            self._root = self._create(fps or 15.0, num_points or N_POINTS, rgb_shape, codec, tuple(state_fields),
-                                      metadata)
-        attrs = self._root.attrs.asdict()
+            shape = NEW_RGB_SHAPE if rgb_shape is AS_STORED else rgb_shape
+            self._create(15.0 if fps is None else fps, N_POINTS if num_points is None else num_points, shape, codec,
+                         tuple(state_fields), metadata)
+        layout = open_store(self.path, "r+")
+        check_appendable(layout, self.path, fps=fps, num_points=num_points, rgb_shape=rgb_shape)
+        _remove_partial_files(self.path)
+        self._root = layout.root
+        attrs = layout.attrs
         self.fps = float(attrs["fps"])
         self.num_points = int(attrs["num_points"])
         self.rgb_shape = None if attrs["rgb_shape"] is None else tuple(attrs["rgb_shape"][:2])
         self._type_ids: list[str] = list(attrs["type_ids"])
-        self._specs = array_specs(self.num_points, STATE_DIM, self.rgb_shape, attrs["rgb_codec"])
-        self._arrays = {s.name: self._root["data"][s.name] for s in self._specs}
+        self._specs = array_specs(self.num_points, STATE_DIM, self.rgb_shape, attrs.get("rgb_codec", "blosc0"))
+        self._arrays = {s.name: layout.arrays[s.name] for s in self._specs}
         self._ends = self._root["meta"]["episode_ends"]
-        self.recovered_frames = self._recover()
-        self._committed = self._committed_end()
+        self.recovered_frames = self._recover(layout)
+        self._committed = layout.committed_frames
         self._pending: dict[str, list[np.ndarray]] | None = None
         self._written: dict[str, int] = {}
         self._episode_frames = 0
@@ -127,55 +186,43 @@ class EpisodeWriter:
         rgb_codec: str,
         fields: tuple[str, ...],
         metadata: dict[str, Any] | None,
-    ) -> Any:
+    ) -> None:
+        """Build the empty store beside :attr:`path` and rename it into place (a kill leaves none or all)."""
         if not fps > 0:
             raise DatasetError(str(self.path), f"fps must be > 0, got {fps!r}")
-        root = _open_group(self.path, "w")
-        root.attrs.update(base_metadata(fps=fps, state_fields=fields, num_points=num_points, rgb_shape=rgb_shape,
-                                        rgb_codec=rgb_codec, extra=metadata))
-        data = root.require_group("data")
-        for spec in array_specs(num_points, STATE_DIM, rgb_shape, rgb_codec):
-            self._create_array(data, spec)
-        ends = ArraySpec("episode_ends", (), "int64", 1024, "blosc0")
-        root.require_group("meta").create_array(ends.name, shape=(0,), chunks=(ends.chunk_frames,), dtype=ends.dtype,
-                                                compressors=ends.compressor(), fill_value=0)
-        return root
+        if not num_points >= 1:
+            raise DatasetError(str(self.path), f"num_points must be >= 1, got {num_points!r}")
+        if rgb_shape is not None and not (len(rgb_shape) == 2 and all(int(v) >= 1 for v in rgb_shape)):
+            raise DatasetError(str(self.path), f"rgb_shape must be (H, W) with H, W >= 1 px, got {rgb_shape!r}")
+        attrs = base_metadata(fps=fps, state_fields=fields, num_points=num_points, rgb_shape=rgb_shape,
+                              rgb_codec=rgb_codec, extra=metadata)
+
+        def build(folder: Path) -> None:
+            root = _open_group(folder, "w")
+            data = root.require_group("data")
+            for spec in array_specs(num_points, STATE_DIM, rgb_shape, rgb_codec):
+                self._create_array(data, spec)
+            ends = ArraySpec("episode_ends", (), "int64", 1024, "blosc0")
+            root.require_group("meta").create_array(ends.name, shape=(0,), chunks=(ends.chunk_frames,),
+                                                    dtype=ends.dtype, compressors=ends.compressor(), fill_value=0)
+            root.attrs.put(attrs)  # one write, last: only a complete skeleton carries the format mark
+
+        create_atomically(self.path, build)
 
     @staticmethod
     def _create_array(group: Any, spec: ArraySpec) -> None:
         group.create_array(spec.name, shape=(0, *spec.tail), chunks=(spec.chunk_frames, *spec.tail),
                            dtype=spec.dtype, compressors=spec.compressor(), fill_value=0)
 
-    def _check_existing(self, fps: float | None, num_points: int | None) -> None:
-        attrs = self._root.attrs.asdict()
-        if attrs.get("format") != DATASET_FORMAT:
-            raise DatasetError(str(self.path), f"not a TypeTele dataset (format {attrs.get('format')!r})")
-        if attrs.get("format_version") != DATASET_VERSION:
-            raise DatasetError(str(self.path), f"dataset format version {attrs.get('format_version')!r}; "
-                                               f"this writer knows {DATASET_VERSION}")
-        if fps is not None and abs(float(attrs["fps"]) - fps) > 1e-9:
-            raise DatasetError(str(self.path), f"recorded at {attrs['fps']} fps; cannot append at {fps} fps")
-        if num_points is not None and int(attrs["num_points"]) != num_points:
-            raise DatasetError(str(self.path), f"holds {attrs['num_points']} points per cloud, not {num_points}")
-
-    def _recover(self) -> int:
-        """Repair a store left by a killed writer; returns the number of uncommitted frames dropped."""
-        _remove_partial_files(self.path)
-        n_data = min(a.shape[0] for a in self._arrays.values())
-        ends = self._ends[:]
-        keep = valid_episode_ends(ends, n_data)
-        if keep < len(ends):
-            self._ends.resize((keep,))
-        end = int(ends[keep - 1]) if keep else 0
-        dropped = max(a.shape[0] for a in self._arrays.values()) - end
+    def _recover(self, layout: StoreLayout) -> int:
+        """Repair what a killed writer left; returns the number of uncommitted frames dropped."""
+        if layout.stored_ends != len(layout.ends):  # an end grown but never written: still the fill value 0
+            self._ends.resize((len(layout.ends),))
+        end = layout.committed_frames
         for array in self._arrays.values():
             if array.shape[0] != end:
                 array.resize((end, *array.shape[1:]))
-        return dropped
-
-    def _committed_end(self) -> int:
-        n = self._ends.shape[0]
-        return int(self._ends[n - 1]) if n else 0
+        return layout.uncommitted_frames
 
     # ------------------------------------------------------------------ properties
     @property
