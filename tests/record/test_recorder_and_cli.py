@@ -144,3 +144,35 @@ def test_dataset_view_writes_an_mp4_with_every_frame(dataset: Path, tmp_path: Pa
     assert frames == 9 and tuple(meta["size"]) == (W, H)
     bad = CliRunner().invoke(app, ["dataset", "view", str(dataset), "--episode", "7", "--out", str(out)])
     assert bad.exit_code == 2 and "out of range" in bad.output
+
+
+def test_recorder_refuses_a_dataset_of_other_shapes(tmp_path: Path) -> None:
+    from typetele.record import FrameError
+
+    writer = EpisodeWriter(tmp_path / "d.zarr", num_points=2 * N, rgb_shape=(H, W))
+    with pytest.raises(FrameError, match=f"samples {N} points per cloud but the dataset .* holds {2 * N}"):
+        SimTimeRecorder(writer, _sources([0]), _config())
+    no_rgb = EpisodeWriter(tmp_path / "e.zarr", num_points=N, rgb_shape=None)
+    with pytest.raises(FrameError, match=r"records RGB but the dataset .* has no RGB images"):
+        SimTimeRecorder(no_rgb, _sources([0]), _config())
+
+
+def test_demo_refuses_to_append_another_camera_size(tmp_path: Path) -> None:
+    """An existing demo dataset of 24x32 images and ``--width 64 --height 48``: exit 2, one line, nothing recorded."""
+    from typetele.record import RecordFrame
+
+    store = tmp_path / "out" / "dataset.zarr"
+    writer = EpisodeWriter(store, rgb_shape=(H, W))  # the demo's rate and cloud size, another camera
+    writer.start_episode()
+    for i in range(3):
+        frame = make_frame(i)
+        writer.add_frame(RecordFrame(point_cloud=np.zeros((4096, 3)), state=frame.state, action=frame.action,
+                                     types=frame.types, timestamp=frame.timestamp, rgb=frame.rgb))
+    writer.end_episode()
+    result = CliRunner().invoke(app, ["demo", "--out", str(tmp_path / "out"), "--width", "64", "--height", "48",
+                                      "--episodes", "1", "--max-seconds", "0.5", "--no-video", "--no-json"])
+    lines = [line for line in result.output.splitlines() if line.strip()]
+    assert result.exit_code == 2, result.output
+    assert len(lines) == 1 and "24x32" in lines[0] and "48x64" in lines[0], result.output
+    reader = DatasetReader(store)
+    assert reader.num_episodes == 1 and reader.num_frames == 3 and reader.uncommitted_frames == 0

@@ -178,3 +178,50 @@ def test_open_drops_a_half_written_episode_end(tmp_path: Path) -> None:
     assert DatasetReader(path).num_episodes == 2
     writer = EpisodeWriter(path)
     assert writer.num_episodes == 2 and writer.num_frames == 11
+
+
+def test_appending_other_camera_or_cloud_sizes_is_refused_before_recording(tmp_path: Path) -> None:
+    path = tmp_path / "d.zarr"
+    _write(path, [5])
+    before = sorted(p.relative_to(path) for p in path.rglob("*"))
+    with pytest.raises(DatasetError, match=r"holds 24x32 \(HxW\) RGB images; cannot append 48x64 \(HxW\) RGB"):
+        EpisodeWriter(path, rgb_shape=(2 * H, 2 * W))
+    with pytest.raises(DatasetError, match=r"holds 24x32 .*; cannot append no RGB images"):
+        EpisodeWriter(path, rgb_shape=None)
+    with pytest.raises(DatasetError, match=f"holds {N} points per cloud; cannot append clouds of 4096"):
+        EpisodeWriter(path, num_points=4096)
+    assert sorted(p.relative_to(path) for p in path.rglob("*")) == before  # nothing written
+    no_rgb = tmp_path / "no_rgb.zarr"
+    EpisodeWriter(no_rgb, num_points=N, rgb_shape=None)
+    with pytest.raises(DatasetError, match=r"holds no RGB images; cannot append 24x32"):
+        EpisodeWriter(no_rgb, rgb_shape=(H, W))
+    writer = EpisodeWriter(path, rgb_shape=(H, W), num_points=N)  # the same sizes append
+    assert writer.num_episodes == 1 and writer.rgb_shape == (H, W)
+
+
+def test_a_new_store_needs_a_free_path(tmp_path: Path) -> None:
+    file = tmp_path / "d.zarr"
+    file.write_text("x")
+    with pytest.raises(DatasetError, match="is a file, not a dataset store"):
+        EpisodeWriter(file)
+    empty = tmp_path / "empty.zarr"
+    empty.mkdir()
+    _write(empty, [2])  # an empty folder is replaced by the new store
+    assert DatasetReader(empty).num_episodes == 1
+    assert not [p for p in tmp_path.iterdir() if p.name.startswith(".")]  # no build folder left
+
+
+def test_a_build_left_by_a_dead_creator_is_removed(tmp_path: Path) -> None:
+    """The next creator of the same path removes a build whose process is gone, and keeps a live one's."""
+    import os
+
+    from typetele.record.store import BUILD_SUFFIX
+
+    dead = subprocess.run([sys.executable, "-c", "import os; print(os.getpid())"], capture_output=True, text=True)
+    stale = tmp_path / f".d.zarr.{int(dead.stdout)}.abcd1234{BUILD_SUFFIX}"
+    live = tmp_path / f".d.zarr.{os.getppid()}.abcd1234{BUILD_SUFFIX}"
+    other = tmp_path / f".e.zarr.{int(dead.stdout)}.abcd1234{BUILD_SUFFIX}"
+    for folder in (stale, live, other):
+        (folder / "data").mkdir(parents=True)
+    _write(tmp_path / "d.zarr", [1])
+    assert not stale.exists() and live.exists() and other.exists()

@@ -113,6 +113,12 @@ class _EpisodeControl:
     def __init__(self, writer: EpisodeWriter, sources: FrameSources, config: RecorderConfig) -> None:
         if abs(writer.fps - config.fps) > 1e-9:
             raise FrameError(f"recorder runs at {config.fps} fps but the dataset {writer.path} is {writer.fps} fps")
+        if config.sampler.num_points != writer.num_points:
+            raise FrameError(f"recorder samples {config.sampler.num_points} points per cloud but the dataset "
+                             f"{writer.path} holds {writer.num_points}")
+        if config.record_rgb != (writer.rgb_shape is not None):
+            raise FrameError(f"recorder {'records' if config.record_rgb else 'does not record'} RGB but the "
+                             f"dataset {writer.path} {'has no' if writer.rgb_shape is None else 'holds'} RGB images")
         self.writer, self.sources, self.config = writer, sources, config
         self.period = 1.0 / config.fps
         self._lock = threading.Lock()

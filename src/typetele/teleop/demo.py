@@ -111,12 +111,18 @@ def run_demo(config: DemoConfig, *, progress: Callable[[int, float, float], None
     """Run the demo; ``progress(episode, sim_seconds_done, sim_seconds_total)`` is called now and then."""
     from typetele.library import TypeLibrary
     from typetele.record import EpisodeWriter, RecorderConfig, SimTimeRecorder, write_episode_video
+    from typetele.record.writer import check_can_record
     from typetele.retrieval.backends import make_retriever
     from typetele.sim.tasks import make_task
     from typetele.teleop.episode import operator_session, run_episode
     from typetele.teleop.rig import SimRig
 
     say = log or (lambda text: None)
+    out = Path(config.out)
+    recorder_config = RecorderConfig(fps=config.fps)
+    points, image = recorder_config.sampler.num_points, (config.height, config.width)
+    # an existing store of another camera size or rate is refused now, before any slow load or recording
+    check_can_record(out / DATASET_NAME, fps=config.fps, num_points=points, rgb_shape=image)
     task = make_task(config.task)
     library = TypeLibrary.load()
     start = time.perf_counter()
@@ -127,11 +133,9 @@ def run_demo(config: DemoConfig, *, progress: Callable[[int, float, float], None
     say(f"plan for {task.description!r}: " + "; ".join(
         f"step {i + 1}: left={s.left} right={s.right}" for i, s in enumerate(plan.steps)))
     sim = SimRig(task, width=config.width, height=config.height, fast_render=config.fast_render)
-    out = Path(config.out)
     out.mkdir(parents=True, exist_ok=True)
-    writer = EpisodeWriter(out / DATASET_NAME, fps=config.fps, rgb_shape=(config.height, config.width),
+    writer = EpisodeWriter(out / DATASET_NAME, fps=config.fps, num_points=points, rgb_shape=image,
                            metadata={"task": task.name, "plan": plan.as_dict(), "source": "typetele demo"})
-    recorder_config = RecorderConfig(fps=config.fps)
     results: list[EpisodeResult] = []
     try:
         for k in range(config.episodes):
