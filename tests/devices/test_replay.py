@@ -1,3 +1,5 @@
+import json
+
 import numpy as np
 import pytest
 
@@ -53,3 +55,49 @@ def test_looping_replay_wraps():
     now[0] = 1.25
     np.testing.assert_allclose(replay.latest().tips, frames[2].tips)
     assert not replay.status().stale
+
+
+def _strict(text):
+    def refuse(token):
+        raise ValueError(f"non-JSON constant {token}")
+
+    return json.loads(text, parse_constant=refuse)
+
+
+def test_a_lost_finger_round_trips_as_strict_json_and_replays(tmp_path):
+    frames = synthetic_stream(3)
+    lost = frames[1].tips.copy()
+    lost[1, 2] = np.nan  # right middle finger lost
+    lost[0, 4, 0] = np.inf  # left little finger: a non-finite reading is no position either
+    frames[1] = HandFrame(tips=lost, valid=frames[1].valid, timestamp=frames[1].timestamp)
+    path = write_stream(tmp_path / "s.jsonl", frames)
+    lines = [_strict(line) for line in path.read_text().splitlines()]  # no bare NaN / Infinity
+    assert lines[2]["right"][2] is None and lines[2]["left"][4] is None and lines[2]["right"][1] is not None
+    back = read_stream(path)
+    assert back[1].valid.tolist() == [True, True]
+    assert np.isnan(back[1].tips[1, 2]).all() and np.isnan(back[1].tips[0, 4]).all()
+    keep = np.ones((2, 5), dtype=bool)
+    keep[1, 2] = keep[0, 4] = False
+    np.testing.assert_allclose(back[1].tips[keep], frames[1].tips[keep], atol=1e-6)
+    np.testing.assert_allclose(back[2].tips, frames[2].tips, atol=1e-6)
+    now = [0.0]
+    replay = ReplayInput(path, clock=lambda: now[0])
+    replay.start()
+    now[0] = back[1].timestamp - back[0].timestamp
+    assert np.isnan(replay.latest().tips[1, 2]).all()
+
+
+def test_streams_with_bare_nan_fingers_still_read_and_others_are_refused(tmp_path):
+    """Files written before fingers became null hold a bare NaN there: read as a missing finger."""
+    header = '{"format": "typetele.hand_stream", "version": 1}\n'
+    row = "[0.1, 0.0, 0.0]"
+    path = tmp_path / "old.jsonl"
+    path.write_text(header + '{"t": 0, "left": null, "right": [' + ", ".join([row] * 4 + ["[NaN, NaN, NaN]"]) + "]}\n")
+    back = read_stream(path)
+    assert np.isnan(back[0].tips[1, 4]).all() and back[0].tips[1, 0, 0] == 0.1
+    for bad in ("[Infinity, 0, 0]", "[1e400, 0, 0]", "[" + "9" * 400 + ", 0, 0]", '["x", 0, 0]', "[0, 0]"):
+        path.write_text(header + '{"t": 0, "right": [' + ", ".join([row] * 4 + [bad]) + "]}\n")
+        with pytest.raises(StreamFileError, match=":2: 'right' must be null or 5 fingers"):
+            read_stream(path)
+    with pytest.raises(StreamFileError, match="t must be finite"):
+        write_stream(tmp_path / "t.jsonl", [HandFrame.from_hands(float("nan"), right=synthetic_stream(1)[0].tips[1])])

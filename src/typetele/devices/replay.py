@@ -3,10 +3,13 @@
 A stream file starts with a header line, then one line per sample::
 
     {"format": "typetele.hand_stream", "version": 1, "fingers": ["thumb", ...]}
-    {"t": 0.01, "left": [[x, y, z] x 5] | null, "right": [[x, y, z] x 5] | null}
+    {"t": 0.01, "left": [[x, y, z] | null x 5] | null, "right": [[x, y, z] | null x 5] | null}
 
 Positions are metres in each hand's wrist frame; ``t`` is seconds on the
-recording clock.
+recording clock. A hand is ``null`` when it was not seen; a finger is ``null``
+when the hand was seen without it (a lost fingertip: NaN in a :class:`HandFrame`).
+Every line is strict JSON (no ``NaN``/``Infinity``); bare ``NaN`` in a finger of
+older files also reads as a missing finger.
 """
 
 from __future__ import annotations
@@ -33,11 +36,17 @@ def _header() -> dict[str, Any]:
     return {"format": STREAM_FORMAT, "version": STREAM_VERSION, "fingers": list(FINGERS)}
 
 
+def _finger(row: np.ndarray) -> list[float] | None:
+    """[x, y, z] m rounded to 0.1 um, or ``None`` for a finger with a non-finite coordinate (missing)."""
+    return np.round(row, 7).tolist() if np.all(np.isfinite(row)) else None
+
+
 def _line(frame: HandFrame) -> str:
-    entry: dict[str, Any] = {"t": frame.timestamp}
+    """One sample as a strict-JSON line; a NaN finger becomes ``null``."""
+    entry: dict[str, Any] = {"t": float(frame.timestamp)}
     for i, side in enumerate(SIDES):
-        entry[side] = np.round(frame.tips[i], 7).tolist() if frame.valid[i] else None
-    return json.dumps(entry)
+        entry[side] = [_finger(row) for row in np.asarray(frame.tips[i], dtype=np.float64)] if frame.valid[i] else None
+    return json.dumps(entry, allow_nan=False)
 
 
 class StreamWriter:
@@ -50,8 +59,15 @@ class StreamWriter:
         self._file.write(json.dumps(_header()) + "\n")
 
     def write(self, frame: HandFrame) -> None:
+        """Append one sample.
+
+        Raises:
+            StreamFileError: the writer is closed, or the sample's timestamp is not finite.
+        """
         if self._file is None:
             raise StreamFileError(str(self.path), None, "writer already closed")
+        if not np.isfinite(frame.timestamp):
+            raise StreamFileError(str(self.path), None, f"sample time t must be finite (s), got {frame.timestamp!r}")
         self._file.write(_line(frame) + "\n")
         self._file.flush()
 
@@ -76,12 +92,28 @@ def write_stream(path: Path | str, frames: Iterable[HandFrame]) -> Path:
 
 
 def _hand(value: Any, source: str, line: int, side: str) -> np.ndarray | None:
+    """(5, 3) m from a hand entry; a ``null`` (or legacy ``NaN``) finger is a NaN row."""
     if value is None:
         return None
-    arr = np.asarray(value, dtype=np.float64) if isinstance(value, list) else None
-    if arr is None or arr.shape != (N_FINGERS, 3) or not np.all(np.isfinite(arr)):
-        raise StreamFileError(source, line, f"{side!r} must be null or 5 finite [x, y, z] rows (m)")
-    return arr
+    problem = f"{side!r} must be null or {N_FINGERS} fingers, each null or a finite [x, y, z] (m)"
+    if not isinstance(value, list) or len(value) != N_FINGERS:
+        raise StreamFileError(source, line, problem)
+    hand = np.full((N_FINGERS, 3), np.nan)
+    for i, finger in enumerate(value):
+        if finger is None:
+            continue
+        if not (isinstance(finger, list) and len(finger) == 3
+                and all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in finger)):
+            raise StreamFileError(source, line, problem)
+        try:
+            row = np.array([float(v) for v in finger])
+        except OverflowError:  # an integer too large for a float
+            raise StreamFileError(source, line, problem) from None
+        if np.any(np.isinf(row)):
+            raise StreamFileError(source, line, problem)
+        if not np.any(np.isnan(row)):
+            hand[i] = row
+    return hand
 
 
 def read_stream(path: Path | str) -> list[HandFrame]:
