@@ -25,6 +25,7 @@ not list follow the human finger of the same name.
 
 from __future__ import annotations
 
+import math
 import re
 from collections.abc import Mapping
 from dataclasses import dataclass, field
@@ -36,6 +37,7 @@ import numpy.typing as npt
 from typetele.errors import LibraryError, UnknownNameError
 from typetele.library.taxonomy import CATEGORIES, is_bimanual
 from typetele.robots.fingers import FINGERS, SIDES
+from typetele.robots.hands import HANDS
 
 FloatArray = npt.NDArray[np.float64]
 
@@ -206,6 +208,25 @@ class ManipulationType:
 # --------------------------------------------------------------------------- parsing
 
 
+def _is_finite_number(value: Any) -> bool:
+    """A real number (not a bool) that is a finite 64-bit float; huge integers are not."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        return False
+    try:
+        return math.isfinite(value)
+    except OverflowError:  # an int too large for a float
+        return False
+
+
+def _show(value: Any, limit: int = 60) -> str:
+    """``repr(value)`` cut to ``limit`` characters, so one error stays one short line."""
+    try:
+        text = repr(value)
+    except ValueError:  # an int past Python's digit limit
+        return f"an integer of about {int(value.bit_length() * 0.30103)} digits"
+    return text if len(text) <= limit else f"{text[: limit - 5]}...{text[-2:]}"
+
+
 class _Reader:
     """Field access that raises :class:`LibraryError` naming the file and field path."""
 
@@ -228,25 +249,25 @@ class _Reader:
     def text(self, obj: Mapping[str, Any], key: str, path: str = "") -> str:
         value = self.get(obj, key, path)
         if not isinstance(value, str) or not value.strip():
-            raise self.fail(f"{path}{key}", f"expected a non-empty string, got {value!r}")
+            raise self.fail(f"{path}{key}", f"expected a non-empty string, got {_show(value)}")
         return value.strip()
 
     def texts(self, obj: Mapping[str, Any], key: str, path: str = "") -> tuple[str, ...]:
         value = self.get(obj, key, path)
         if not isinstance(value, list) or not value or not all(isinstance(v, str) and v.strip() for v in value):
-            raise self.fail(f"{path}{key}", f"expected a non-empty list of strings, got {value!r}")
+            raise self.fail(f"{path}{key}", f"expected a non-empty list of strings, got {_show(value)}")
         return tuple(v.strip() for v in value)
 
     def numbers(self, value: Any, path: str, length: int | None = None) -> tuple[float, ...]:
-        if not isinstance(value, list) or not all(isinstance(v, (int, float)) and np.isfinite(v) for v in value):
-            raise self.fail(path, f"expected a list of finite numbers, got {value!r}")
+        if not isinstance(value, list) or not all(_is_finite_number(v) for v in value):
+            raise self.fail(path, f"expected a list of finite numbers, got {_show(value)}")
         if length is not None and len(value) != length:
             raise self.fail(path, f"expected {length} numbers, got {len(value)}")
         return tuple(float(v) for v in value)
 
     def choice(self, value: Any, path: str, valid: tuple[str, ...]) -> str:
         if value not in valid:
-            raise self.fail(path, f"{value!r} is not one of {', '.join(valid)}")
+            raise self.fail(path, f"{_show(value)} is not one of {', '.join(valid)}")
         return str(value)
 
 
@@ -256,8 +277,8 @@ def _parse_joint_map(reader: _Reader, value: Any, path: str) -> dict[str, float]
         raise reader.fail(path, "expected at least one joint angle")
     out: dict[str, float] = {}
     for joint, angle in joints.items():
-        if not isinstance(angle, (int, float)) or isinstance(angle, bool) or not np.isfinite(angle):
-            raise reader.fail(f"{path}.{joint}", f"expected an angle in radians, got {angle!r}")
+        if not _is_finite_number(angle):
+            raise reader.fail(f"{path}.{joint}", f"expected an angle in radians, got {_show(angle)}")
         out[str(joint)] = float(angle)
     return out
 
@@ -278,12 +299,12 @@ def _parse_object(reader: _Reader, value: Any, path: str) -> RepresentativeObjec
         raise reader.fail(f"{path}.quat", f"expected a unit quaternion (wxyz), got {list(quat)}")
     fingers = obj.get("fingers", [])
     if not isinstance(fingers, list):
-        raise reader.fail(f"{path}.fingers", f"expected a list of fingers, got {fingers!r}")
+        raise reader.fail(f"{path}.fingers", f"expected a list of fingers, got {_show(fingers)}")
     for finger in fingers:
         reader.choice(finger, f"{path}.fingers", FINGERS)
     travel = obj.get("travel", 0.0)
-    if not isinstance(travel, (int, float)) or isinstance(travel, bool) or not 0.0 <= travel <= 0.1:
-        raise reader.fail(f"{path}.travel", f"expected metres between 0 and 0.1, got {travel!r}")
+    if not _is_finite_number(travel) or not 0.0 <= travel <= 0.1:
+        raise reader.fail(f"{path}.travel", f"expected metres between 0 and 0.1, got {_show(travel)}")
     return RepresentativeObject(
         shape=shape,
         size=size,
@@ -308,6 +329,9 @@ def _parse_role(reader: _Reader, name: str, value: Any) -> Role:
         raise reader.fail(f"{path}.postures", "expected postures for at least one hand (e.g. leap_right)")
     postures: dict[str, Posture] = {}
     for hand, pair in postures_raw.items():
+        if hand not in HANDS:
+            valid = ", ".join(sorted(HANDS))
+            raise reader.fail(f"{path}.postures", f"{_show(hand)} is not a hand model; valid: {valid}")
         pair = reader.mapping(pair, f"{path}.postures.{hand}")
         stretch = _parse_joint_map(
             reader, reader.get(pair, "stretch", f"{path}.postures.{hand}."), f"{path}.postures.{hand}.stretch"
