@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
+from typetele.errors import TypeteleError
 from typetele.library import TypeLibrary
 from typetele.library.teaching import AdmittanceGains, AdmittanceTeacher, taught_type
 from typetele.sim.world import World, prefix
@@ -61,3 +63,35 @@ def test_pushed_finger_follows_the_push_and_stays_then_becomes_a_type() -> None:
     library.validate_models(["leap_right", "leap_left"])
     vectors = library.vectors("taught_index_hook", "leap_left")
     assert vectors.contract[mcp] > vectors.stretch[mcp] + 0.3
+
+
+def test_a_finger_pushed_against_its_stop_never_winds_its_target_past_the_limit() -> None:
+    """A sustained push at the if_mcp stop (2.23 rad): the target stays at the limit, and the finger
+    comes back as soon as it is pushed the other way (no wound-up target to unwind first)."""
+    world = World.create()
+    hand = world.hands["right"]
+    teacher = AdmittanceTeacher(hand, AdmittanceGains())
+    mcp = hand.joint_names.index("if_mcp")
+    limits = hand.limits  # (n_joints, 2) rad, the model's
+    high = limits[mcp, 1]
+    dof = world.model.joint(f"{prefix('right')}hand_if_mcp").dofadr[0]
+    dt = world.model.opt.timestep * 5
+    highest = -np.inf
+    for _ in range(int(3.0 / dt)):
+        world.data.qfrc_applied[dof] = 0.6  # N m, well past what the finger needs to reach its stop
+        world.step(5)
+        target = teacher.update(dt)
+        assert np.all(target >= limits[:, 0]) and np.all(target <= limits[:, 1]), target[mcp]
+        highest = max(highest, target[mcp])
+    assert hand.read_joints()[mcp] > high - 0.1  # it did reach the stop
+    assert highest == pytest.approx(high, abs=1e-9)
+    at_stop = hand.read_joints()[mcp]
+    _push(world, teacher, "if_mcp", -0.35, 0.3)  # pushed back: it yields at once
+    assert hand.read_joints()[mcp] < at_stop - 0.1
+
+
+def test_teaching_needs_finite_joint_limits_of_the_right_shape() -> None:
+    world = World.create()
+    hand = world.hands["right"]
+    with pytest.raises(TypeteleError, match="joint limits"):
+        AdmittanceTeacher(hand, limits=np.zeros((3, 2)))

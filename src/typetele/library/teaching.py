@@ -4,7 +4,8 @@ Each joint runs an admittance law ``M qdd + B qd + K (q - q_rest) = tau_ext`` on
 position target. ``tau_ext`` is estimated from the joint's effort (the PD servo's
 current-like torque) and its deviation from the target, with a deadband against
 friction and noise: a finger pushed by a person yields and, with ``K = 0``, stays
-where it was left. :meth:`AdmittanceTeacher.capture` records the measured posture;
+where it was left. Targets never leave the joint limits: a finger pushed against its
+stop holds there instead of winding its target past it. :meth:`AdmittanceTeacher.capture` records the measured posture;
 :func:`taught_type` turns a captured stretch and contract into a type.
 """
 
@@ -45,10 +46,14 @@ class AdmittanceGains:
 class AdmittanceTeacher:
     """Runs the admittance law on a :class:`HandDriver`; call :meth:`update` at a fixed rate."""
 
-    def __init__(self, hand: HandDriver, gains: AdmittanceGains | None = None) -> None:
+    def __init__(
+        self, hand: HandDriver, gains: AdmittanceGains | None = None, *, limits: FloatArray | None = None
+    ) -> None:
+        """``limits``: (n_joints, 2) rad lower and upper joint limits (default: the driver's ``limits``)."""
         self.hand = hand
         self.gains = gains or AdmittanceGains()
-        self.target = np.asarray(hand.read_joints(), dtype=np.float64).copy()
+        self.limits = _joint_limits(hand, limits)
+        self.target = np.clip(np.asarray(hand.read_joints(), dtype=np.float64), self.limits[:, 0], self.limits[:, 1])
         self.rest = self.target.copy()
         self.velocity = np.zeros_like(self.target)
         self.captures: dict[str, FloatArray] = {}
@@ -73,8 +78,13 @@ class AdmittanceTeacher:
         )
         self.velocity = np.clip(self.velocity, -g.max_speed, g.max_speed)
         measured = np.asarray(self.hand.read_joints(), dtype=np.float64)
-        # the target leads the measured joints by no more than the servo can hold against a push
-        self.target = np.clip(self.target + dt * self.velocity, measured - 0.3, measured + 0.3)
+        # the target leads the measured joints by no more than the servo can hold against a push,
+        # and stays inside the joint limits (no wind-up against a stop)
+        low, high = self.limits[:, 0], self.limits[:, 1]
+        target = np.clip(self.target + dt * self.velocity, measured - 0.3, measured + 0.3)
+        self.target = np.clip(target, low, high)
+        at_stop = ((self.target <= low) & (self.velocity < 0)) | ((self.target >= high) & (self.velocity > 0))
+        self.velocity[at_stop] = 0.0
         self.hand.command(self.target)
         return self.target.copy()
 
@@ -83,6 +93,19 @@ class AdmittanceTeacher:
         q = np.asarray(self.hand.read_joints(), dtype=np.float64).copy()
         self.captures[name] = q
         return q
+
+
+def _joint_limits(hand: HandDriver, limits: FloatArray | None) -> FloatArray:
+    """(n_joints, 2) rad joint limits, checked; ``None`` takes the driver's ``limits``."""
+    n = len(hand.joint_names)
+    if limits is None:
+        limits = getattr(hand, "limits", None)
+    if limits is None:
+        raise TypeteleError(f"kinesthetic teaching needs the hand's joint limits: pass limits=({n}, 2) rad")
+    limits = np.asarray(limits, dtype=np.float64)
+    if limits.shape != (n, 2) or not np.all(np.isfinite(limits)) or np.any(limits[:, 0] > limits[:, 1]):
+        raise TypeteleError(f"joint limits must be finite ({n}, 2) rad pairs low <= high, got shape {limits.shape}")
+    return limits
 
 
 def taught_type(
