@@ -73,3 +73,61 @@ def test_cli_writes_a_user_type(tmp_path) -> None:
     library = TypeLibrary.load([tmp_path])
     assert "tip_pinch_wide" in library
     library.validate_models(["leap_right"])
+
+
+def _landing_error_mm(kind_q: np.ndarray, q: np.ndarray, finger: str, translation: tuple[float, float, float]) -> float:
+    """How far ``finger``'s tip in ``kind_q`` is from its place in ``q`` moved by ``translation`` (palm frame), mm."""
+    hand = load_hand("leap_right")
+    fk = FingertipFK(hand)
+    i = hand.fingers.index(finger)
+    target = fk.positions(q)[i] + np.asarray(translation)
+    return float(np.linalg.norm(fk.positions(kind_q)[i] - target) * 1000)
+
+
+def test_a_reachable_adjustment_reports_its_small_residual() -> None:
+    from typetele.library.adjust import adjust_type_report
+
+    library = TypeLibrary.load([])
+    offset = FingertipOffset(finger="index", translation=(0.0, 0.005, 0.0), frame="palm")
+    adjusted = adjust_type_report(library, "tip_pinch", [offset], new_id="tip_pinch_wide")
+    residuals = adjusted.residuals[("hand", "leap_right", "contract")]
+    assert set(residuals) == {"index"} and ("hand", "leap_left", "contract") in adjusted.residuals
+    q = library.vectors("tip_pinch", "leap_right").contract
+    new_q = library.with_type(adjusted.kind).vectors("tip_pinch_wide", "leap_right").contract
+    measured = _landing_error_mm(new_q, q, "index", offset.translation)
+    assert residuals["index"] * 1000 == pytest.approx(measured, abs=1e-3)
+    assert residuals["index"] < 2e-4 and adjusted.residual >= residuals["index"]
+
+
+def test_an_adjustment_that_lands_beyond_the_tolerance_is_refused_naming_finger_and_residual() -> None:
+    """A 3 mm request on the curved-handle thumb lands about 1.4 mm off: under the old 2 mm gate, over 1 mm."""
+    library = TypeLibrary.load([])
+    offset = FingertipOffset(finger="thumb", translation=(0.003, 0.0, 0.0), frame="palm")
+    with pytest.raises(TypeteleError) as caught:
+        adjust_type(library, "curved_handle_grasp", [offset], new_id="curved_wide")
+    message = str(caught.value)
+    assert "thumb" in message and "1.00 mm" in message and " mm from its target" in message
+    # a stated, larger tolerance accepts it and the residual it reports is the real landing error
+    from typetele.library.adjust import adjust_type_report
+
+    adjusted = adjust_type_report(library, "curved_handle_grasp", [offset], new_id="curved_wide", tolerance=2.5e-3)
+    residual = adjusted.residuals[("hand", "leap_right", "contract")]["thumb"]
+    q = library.vectors("curved_handle_grasp", "leap_right").contract
+    new_q = library.with_type(adjusted.kind).vectors("curved_wide", "leap_right").contract
+    assert 1.0 < residual * 1000 == pytest.approx(_landing_error_mm(new_q, q, "thumb", offset.translation), abs=1e-3)
+    assert f"{residual * 1000:.2f} mm" in message
+
+
+def test_cli_prints_the_residual_and_refuses_beyond_its_tolerance(tmp_path) -> None:
+    runner = CliRunner()
+    args = ["library", "adjust", "curved_handle_grasp", "--finger", "thumb", "--offset", "0.003,0,0",
+            "--frame", "palm", "--new-id", "curved_wide", "--out", str(tmp_path)]
+    refused = runner.invoke(app, args)
+    assert refused.exit_code == 2
+    assert len(refused.output.strip().splitlines()) == 1 and "thumb" in refused.output and "tolerance" in refused.output
+    assert not (tmp_path / "curved_wide.json").exists()
+    accepted = runner.invoke(app, [*args, "--tolerance", "2.5"])
+    assert accepted.exit_code == 0, accepted.output
+    lines = [line for line in accepted.output.splitlines() if line.startswith("residual leap_right")]
+    assert len(lines) == 1 and "thumb 1." in lines[0] and "tolerance 2.50 mm" in lines[0]
+    assert (tmp_path / "curved_wide.json").exists()

@@ -3,7 +3,9 @@
 The operator offsets one or more fingertips of a type's posture (a translation in the
 fingertip's own frame or the palm frame, and optionally a rotation); IK, started from
 the original joint angles so the posture stays close to the original, solves for the
-new angles. The other fingertips are held where they were.
+new angles. The other fingertips are held where they were. Each fingertip's residual
+(how far it lands from its target) is reported; an adjustment that would leave one
+beyond a tolerance (1 mm by default) is refused.
 """
 
 from __future__ import annotations
@@ -52,12 +54,39 @@ def _rotation_matrix(rotvec: FloatArray) -> FloatArray:
     return np.eye(3) + np.sin(angle) * skew + (1 - np.cos(angle)) * skew @ skew
 
 
-def adjust_posture(hand_name: str, q: FloatArray, offsets: Sequence[FingertipOffset]) -> tuple[FloatArray, float]:
-    """Joint angles (n_joints,) rad with the fingertips of ``offsets`` moved; returns (q', residual m).
+DEFAULT_TOLERANCE_M = 1e-3  # how far an adjusted fingertip may land from where it was asked to go
+
+
+@dataclass(frozen=True)
+class PostureAdjustment:
+    """The outcome of one adjusted posture.
+
+    Attributes:
+        q: (n_joints,) rad, the adjusted joint angles.
+        residuals: per finger, m: how far its fingertip is from its target (the offset one's
+            moved target, or where a held one was).
+    """
+
+    q: FloatArray
+    residuals: Mapping[str, float]
+
+    @property
+    def residual(self) -> float:
+        """The largest fingertip residual, m."""
+        return max(self.residuals.values())
+
+
+def solve_adjustment(
+    hand_name: str, q: FloatArray, offsets: Sequence[FingertipOffset], *, tolerance: float = DEFAULT_TOLERANCE_M
+) -> PostureAdjustment:
+    """Joint angles (n_joints,) rad with the fingertips of ``offsets`` moved, and each fingertip's residual.
 
     Raises:
-        TypeteleError: when IK cannot reach the adjusted fingertips within 2 mm.
+        TypeteleError: when a fingertip lands more than ``tolerance`` m from its target
+            (the finger, its residual and the tolerance named).
     """
+    if not (np.isfinite(tolerance) and tolerance > 0):
+        raise TypeteleError(f"tolerance must be a positive number of metres, got {tolerance!r}")
     hand = load_hand(hand_name)
     fk = FingertipFK(hand)
     positions, rotations = fk.frames(q)
@@ -79,15 +108,51 @@ def adjust_posture(hand_name: str, q: FloatArray, offsets: Sequence[FingertipOff
         rotate = rotate or bool(np.any(offset.rotation))
     ik = FingertipIK(hand, max_iterations=400)
     result = ik.solve(targets, q, rotations=frames if rotate else None)
-    if result.residual > 2e-3:
+    reached = fk.positions(result.q)
+    errors = np.linalg.norm(reached - targets, axis=1)
+    residuals = {finger: float(e) for finger, e in zip(hand.fingers, errors, strict=True)}
+    worst = max(residuals, key=residuals.__getitem__)
+    if residuals[worst] > tolerance:
         raise TypeteleError(
-            f"{hand_name}: the adjusted fingertips are out of reach (IK residual {result.residual * 1000:.1f} mm); "
-            "use a smaller offset"
+            f"{hand_name}: the {worst} fingertip would land {residuals[worst] * 1000:.2f} mm from its target, "
+            f"beyond the tolerance of {tolerance * 1000:.2f} mm: out of reach; use a smaller offset "
+            "(or a larger --tolerance)"
         )
-    return result.q, result.residual
+    return PostureAdjustment(q=result.q, residuals=residuals)
 
 
-def adjust_type(
+def adjust_posture(
+    hand_name: str, q: FloatArray, offsets: Sequence[FingertipOffset], *, tolerance: float = DEFAULT_TOLERANCE_M
+) -> tuple[FloatArray, float]:
+    """Joint angles (n_joints,) rad with the fingertips of ``offsets`` moved; returns (q', largest residual m).
+
+    Raises:
+        TypeteleError: when a fingertip lands more than ``tolerance`` m from its target.
+    """
+    adjustment = solve_adjustment(hand_name, q, offsets, tolerance=tolerance)
+    return adjustment.q, adjustment.residual
+
+
+@dataclass(frozen=True)
+class TypeAdjustment:
+    """A new type made by :func:`adjust_type_report`, and the residuals of what was asked.
+
+    Attributes:
+        kind: the adjusted type.
+        residuals: ``{(role, hand, posture): {finger: m}}`` for every adjusted posture; only
+            the fingers given offsets are listed.
+    """
+
+    kind: ManipulationType
+    residuals: Mapping[tuple[str, str, str], Mapping[str, float]]
+
+    @property
+    def residual(self) -> float:
+        """The largest residual of an offset fingertip, m."""
+        return max((r for per in self.residuals.values() for r in per.values()), default=0.0)
+
+
+def adjust_type_report(
     library: TypeLibrary,
     type_id: str,
     offsets: Sequence[FingertipOffset],
@@ -97,15 +162,21 @@ def adjust_type(
     hands: Sequence[str] = ("leap_right", "leap_left"),
     role: str | None = None,
     which: str = "contract",
-) -> ManipulationType:
-    """A new type: ``type_id`` with the fingertips of ``offsets`` moved in ``which`` posture(s).
+    tolerance: float = DEFAULT_TOLERANCE_M,
+) -> TypeAdjustment:
+    """A new type: ``type_id`` with the fingertips of ``offsets`` moved in ``which`` posture(s),
+    with the residual of each moved fingertip.
 
     The left hand gets the mirror image of the offset (y negated in the palm frame).
+
+    Raises:
+        TypeteleError: a fingertip would land more than ``tolerance`` m from its target.
     """
     if which not in WHICH:
         raise TypeteleError(f"which={which!r} is not one of {', '.join(WHICH)}")
     kind = library.get(type_id)
     roles = dict(kind.roles)
+    residuals: dict[tuple[str, str, str], dict[str, float]] = {}
     role_names = [role] if role else list(roles)
     for name in role_names:
         if name not in roles:
@@ -129,10 +200,15 @@ def adjust_type(
             pair: Mapping[str, FloatArray] = {"stretch": vectors.stretch, "contract": vectors.contract}
             new = {}
             for key, q in pair.items():
-                new[key] = adjust_posture(hand_name, q, side_offsets)[0] if which in (key, "both") else q
+                if which not in (key, "both"):
+                    new[key] = q
+                    continue
+                adjustment = solve_adjustment(hand_name, q, side_offsets, tolerance=tolerance)
+                new[key] = adjustment.q
+                residuals[(name, hand_name, key)] = {o.finger: adjustment.residuals[o.finger] for o in offsets}
             postures[hand_name] = Posture(stretch=hand.mapping(new["stretch"]), contract=hand.mapping(new["contract"]))
         roles[name] = dataclasses.replace(current, postures=postures)
-    return dataclasses.replace(
+    adjusted = dataclasses.replace(
         kind,
         id=new_id,
         name=new_name or f"{kind.name} (adjusted)",
@@ -140,3 +216,23 @@ def adjust_type(
         roles=roles,
         source="<adjusted>",
     )
+    return TypeAdjustment(kind=adjusted, residuals=residuals)
+
+
+def adjust_type(
+    library: TypeLibrary,
+    type_id: str,
+    offsets: Sequence[FingertipOffset],
+    *,
+    new_id: str,
+    new_name: str | None = None,
+    hands: Sequence[str] = ("leap_right", "leap_left"),
+    role: str | None = None,
+    which: str = "contract",
+    tolerance: float = DEFAULT_TOLERANCE_M,
+) -> ManipulationType:
+    """The type of :func:`adjust_type_report` (same arguments), without the residuals."""
+    return adjust_type_report(
+        library, type_id, offsets, new_id=new_id, new_name=new_name, hands=hands, role=role, which=which,
+        tolerance=tolerance,
+    ).kind
