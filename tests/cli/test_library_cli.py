@@ -79,3 +79,37 @@ def test_gallery_labels_each_type(tmp_path) -> None:
     kinds = [library.get("tip_pinch"), library.get("handover")]
     sheet = contact_sheet(kinds, "leap_left", library.vectors, columns=2, tile=120)
     assert sheet.size == (2 * 2 * 120, 120 + 44)
+
+
+def test_library_validate_reports_every_bad_file_in_a_folder(tmp_path) -> None:
+    from typetele.library.library import BUILTIN_DIR
+
+    for name in ("tip_pinch", "hook_grasp"):
+        (tmp_path / f"{name}.json").write_text((BUILTIN_DIR / f"{name}.json").read_text())
+    (tmp_path / "tip_pinch_copy.json").write_text((BUILTIN_DIR / "tip_pinch.json").read_text())  # a duplicate id
+    (tmp_path / "binary.json").write_bytes(b"\x00\xff\xfe\x80")
+    (tmp_path / "deep.json").write_text("[" * 100_000 + "]" * 100_000)
+    data = json.loads((BUILTIN_DIR / "lateral_pinch.json").read_text())
+    data["roles"]["hand"]["postures"]["robotiq_right"] = data["roles"]["hand"]["postures"]["leap_right"]
+    (tmp_path / "robotiq.json").write_text(json.dumps(data))
+    result = runner.invoke(app, ["library", "validate", str(tmp_path)])
+    assert result.exit_code == 2
+    assert "Traceback" not in result.output and isinstance(result.exception, SystemExit)
+    errors = [line for line in result.output.splitlines() if line.startswith("error:")]
+    assert len(errors) == 4
+    for bad in ("binary.json", "tip_pinch_copy.json", "deep.json", "robotiq.json"):
+        (line,) = [e for e in errors if f"{bad}:" in e]
+        assert "field" in line and "valid" in line
+    duplicate = next(e for e in errors if "tip_pinch_copy.json:" in e)
+    assert "tip_pinch.json" in duplicate.split("tip_pinch_copy.json", 1)[1]  # the first file, named too
+    assert "2 of 6 type files valid" in result.output
+
+
+def test_library_validate_of_a_good_folder_says_how_many_are_valid(tmp_path) -> None:
+    from typetele.library.library import BUILTIN_DIR
+
+    for name in ("tip_pinch", "handover"):
+        (tmp_path / f"{name}.json").write_text((BUILTIN_DIR / f"{name}.json").read_text())
+    result = runner.invoke(app, ["library", "validate", str(tmp_path)])
+    assert result.exit_code == 0, result.output
+    assert "2 types valid on leap_left, leap_right" in result.output

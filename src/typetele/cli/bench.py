@@ -6,9 +6,9 @@ from pathlib import Path
 
 import typer
 
-from typetele.cli.common import print_json, wrap_errors
+from typetele.cli.common import folder_path, make_app, positive, print_json, wrap_errors
 
-app = typer.Typer(no_args_is_help=True)
+app = make_app()
 
 
 def _report(result: dict, json_output: bool, *, number_format: str = "") -> None:
@@ -23,7 +23,7 @@ def _report(result: dict, json_output: bool, *, number_format: str = "") -> None
 @app.command("foundation")
 @wrap_errors
 def foundation(
-    repeats: int = typer.Option(20000, help="FK calls to time."),
+    repeats: int = typer.Option(20000, min=1, help="FK calls to time."),
     json_output: bool = typer.Option(False, "--json", help="End with one JSON line of the figures."),
 ) -> None:
     """Import time, library load time and fingertip FK time of both LEAP hands."""
@@ -36,7 +36,7 @@ def foundation(
 @app.command("mapping")
 @wrap_errors
 def mapping(
-    frames: int = typer.Option(1000, help="Bimanual frames streamed through both mappers."),
+    frames: int = typer.Option(1000, min=1, help="Bimanual frames streamed through both mappers."),
     type_id: str | None = typer.Option(None, "--type", help="Type to map (default: the first with LEAP postures)."),
     json_output: bool = typer.Option(False, "--json", help="End with one JSON line of the figures."),
 ) -> None:
@@ -78,9 +78,9 @@ def retrieval(
 @app.command("sim")
 @wrap_errors
 def sim(
-    sim_seconds: float = typer.Option(4.0, help="Simulated seconds of the bimanual scene to time."),
-    frames: int = typer.Option(10, help="RGB-D frames to render."),
-    jitter_seconds: float = typer.Option(3.0, help="Seconds of the arm control thread to measure."),
+    sim_seconds: float = typer.Option(4.0, callback=positive, help="Simulated seconds of the bimanual scene to time."),
+    frames: int = typer.Option(10, min=1, help="RGB-D frames to render."),
+    jitter_seconds: float = typer.Option(3.0, callback=positive, help="Seconds of the arm control thread to measure."),
     json_output: bool = typer.Option(False, "--json", help="End with one JSON line of the figures."),
 ) -> None:
     """Real-time factor of the bimanual scene, RGB-D render time and control-thread jitter."""
@@ -93,8 +93,8 @@ def sim(
 @app.command("recording")
 @wrap_errors
 def recording(
-    seconds: float = typer.Option(60.0, help="Length of the recorded episode, s (simulated)."),
-    fps: float = typer.Option(15.0, help="Recording rate, frames per second."),
+    seconds: float = typer.Option(60.0, callback=positive, help="Length of the recorded episode, s (simulated)."),
+    fps: float = typer.Option(15.0, callback=positive, help="Recording rate, frames per second."),
     json_output: bool = typer.Option(False, "--json", help="End with one JSON line of the figures."),
 ) -> None:
     """MB on disk of one episode (640x480 RGB, 4096-point clouds) and frames/s of the sampler and writer."""
@@ -107,8 +107,8 @@ def recording(
 @app.command("latency")
 @wrap_errors
 def latency(
-    frames: int = typer.Option(5000, help="Hand-input samples through the session."),
-    switch_every: int = typer.Option(250, help="Step the plan (a type switch with blending) every N frames."),
+    frames: int = typer.Option(5000, min=1, help="Hand-input samples through the session."),
+    switch_every: int = typer.Option(250, min=1, help="Step the plan (a type switch with blending) every N frames."),
     json_output: bool = typer.Option(False, "--json", help="End with one JSON line of the figures."),
 ) -> None:
     """Software latency from a hand-input sample to the hand command (mapping + controller), p50/p99."""
@@ -122,11 +122,13 @@ def latency(
 @wrap_errors
 def teleop(
     tasks: str = typer.Option("all", "--tasks", help="Comma-separated task names, or 'all' (the paper's nine)."),
-    trials: int = typer.Option(20, "--trials", help="Trials per task and system."),
-    seed: int = typer.Option(0, "--seed", help="Seed of the first trial; trial k uses seed + k."),
+    trials: int = typer.Option(20, "--trials", min=1, help="Trials per task and system."),
+    seed: int = typer.Option(0, "--seed", min=0, help="Seed of the first trial; trial k uses seed + k."),
     systems: str = typer.Option("type_guided,retargeting", "--systems", help="Comma-separated systems to run."),
-    workers: int | None = typer.Option(None, "--workers", help="Processes (default: one per CPU core)."),
-    out: Path = typer.Option(Path("out/bench_teleop"), "--out", help="Folder for the table, chart and frames."),
+    workers: int | None = typer.Option(None, "--workers", min=1, help="Processes (default: one per CPU core)."),
+    out: Path = typer.Option(
+        Path("out/bench_teleop"), "--out", callback=folder_path, help="Folder for the table, chart and frames."
+    ),
     frames: bool = typer.Option(True, "--frames/--no-frames", help="Render a frame of each failure kind."),
     json_output: bool = typer.Option(False, "--json", help="End with one JSON line: {\"results\": [...]}."),
 ) -> None:
@@ -135,8 +137,13 @@ def teleop(
     from typetele.sim.tasks import TASKS
 
     names = list(TASKS) if tasks.strip() == "all" else [t.strip() for t in tasks.split(",") if t.strip()]
-    config = ExperimentConfig(tasks=names, trials=trials, seed=seed,
-                              systems=[s.strip() for s in systems.split(",") if s.strip()], workers=workers, out=out)
+    chosen_systems = [s.strip() for s in systems.split(",") if s.strip()]
+    if not names or not chosen_systems:
+        from typetele.errors import TypeteleError
+
+        empty = "--tasks" if not names else "--systems"
+        raise TypeteleError(f"{empty} names nothing; valid: comma-separated names (--tasks also takes 'all')")
+    config = ExperimentConfig(tasks=names, trials=trials, seed=seed, systems=chosen_systems, workers=workers, out=out)
     report = run_experiment(config, log=lambda text: typer.echo(text, err=True))
     from typetele.experiment.report import markdown_table
 

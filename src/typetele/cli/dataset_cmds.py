@@ -6,7 +6,7 @@ from pathlib import Path
 
 import typer
 
-from typetele.cli.common import print_json, wrap_errors
+from typetele.cli.common import file_path, positive, print_json, wrap_errors
 
 app = typer.Typer(no_args_is_help=True)
 
@@ -41,8 +41,8 @@ def info(
 def view(
     path: Path = typer.Argument(..., help="A dataset store (a .zarr folder)."),
     episode: int = typer.Option(0, "--episode", help="Episode index (negative counts from the end)."),
-    out: Path = typer.Option(..., "--out", help="The .mp4 file to write."),
-    fps: float | None = typer.Option(None, help="Video frame rate (default: the recording's)."),
+    out: Path = typer.Option(..., "--out", callback=file_path, help="The .mp4 file to write."),
+    fps: float | None = typer.Option(None, callback=positive, help="Video frame rate (default: the recording's)."),
 ) -> None:
     """Write one episode's RGB frames as an mp4 video."""
     from typetele.record.video import write_episode_video

@@ -6,18 +6,22 @@ from pathlib import Path
 
 import typer
 
-from typetele.cli.common import err_console, print_json, user_errors
+from typetele.cli.common import err_console, folder_path, positive, print_json, user_errors
 
 
 def demo(
     task: str = typer.Option("pick_place", "--task", help="Task to run (see `typetele sim tasks list`)."),
-    episodes: int = typer.Option(1, "--episodes", help="Episodes to record (seeds SEED, SEED+1, ...)."),
-    out: Path = typer.Option(Path("typetele_demo"), "--out", help="Folder for the dataset, videos and summary.json."),
-    seed: int = typer.Option(0, "--seed", help="First seed (scene placement and operator)."),
-    fps: float = typer.Option(15.0, "--fps", help="Recording rate, frames per simulated second."),
-    width: int = typer.Option(640, "--width", help="Camera image width, px."),
-    height: int = typer.Option(480, "--height", help="Camera image height, px."),
-    max_seconds: float = typer.Option(None, "--max-seconds", help="Cut each episode after this many simulated s."),
+    episodes: int = typer.Option(1, "--episodes", min=1, help="Episodes to record (seeds SEED, SEED+1, ...)."),
+    out: Path = typer.Option(
+        Path("typetele_demo"), "--out", callback=folder_path, help="Folder for the dataset, videos and summary.json."
+    ),
+    seed: int = typer.Option(0, "--seed", min=0, help="First seed (scene placement and operator)."),
+    fps: float = typer.Option(15.0, "--fps", callback=positive, help="Recording rate, frames per simulated second."),
+    width: int = typer.Option(640, "--width", min=2, help="Camera image width, px."),
+    height: int = typer.Option(480, "--height", min=2, help="Camera image height, px."),
+    max_seconds: float = typer.Option(
+        None, "--max-seconds", callback=positive, help="Cut each episode after this many simulated s."
+    ),
     backend: str = typer.Option("offline", "--backend", help="Retrieval backend: offline or openai."),
     video: bool = typer.Option(True, "--video/--no-video", help="Write an mp4 per episode."),
     json_output: bool = typer.Option(True, "--json/--no-json", help="End with one JSON line of the summary."),
@@ -42,7 +46,10 @@ def demo(
                     bars[k] = bar.add_task(f"episode {k + 1}/{episodes}", total=total)
                 bar.update(bars[k], completed=done)  # type: ignore[arg-type]
 
-            summary = run_demo(config, progress=progress, log=lambda text: err_console.print(text, highlight=False))
+            def log(text: str) -> None:
+                err_console.print(text, highlight=False, markup=False)
+
+            summary = run_demo(config, progress=progress, log=log)
         table = Table(title=f"typetele demo: {summary.task}")
         for name in ("episode", "seed", "success", "sim s", "frames", "fps", "wall s", "video"):
             table.add_column(name)
@@ -51,6 +58,6 @@ def demo(
                           str(e.frames), f"{e.fps:.2f}", f"{e.wall_s:.1f}", e.video or "-")
         console.print(table)
         console.print(f"success {summary.success_rate:.0%} ({len(summary.episodes)} episodes); "
-                      f"dataset {summary.dataset}", highlight=False)
+                      f"dataset {summary.dataset}", highlight=False, markup=False)
         if json_output:
             print_json(summary.as_dict())

@@ -6,9 +6,20 @@ from pathlib import Path
 
 import typer
 
-from typetele.cli.common import console, print_json, wrap_errors
+from typetele.cli.common import (
+    console,
+    file_path,
+    folder_path,
+    known_hand,
+    make_app,
+    number_in,
+    one_of,
+    print_error,
+    print_json,
+    wrap_errors,
+)
 
-app = typer.Typer(no_args_is_help=True)
+app = make_app()
 
 
 def _load(user_dir: list[Path] | None):
@@ -64,7 +75,9 @@ def list_types(
 @wrap_errors
 def show(
     type_id: str = typer.Argument(..., help="Type id, e.g. tip_pinch."),
-    hand: str | None = typer.Option(None, "--hand", help="Only this hand's postures, e.g. leap_right."),
+    hand: str | None = typer.Option(
+        None, "--hand", callback=known_hand, help="Only this hand's postures, e.g. leap_right."
+    ),
     json_output: bool = typer.Option(False, "--json", help="Print the type as JSON."),
     user_dir: list[Path] = USER_DIR,
 ) -> None:
@@ -81,17 +94,21 @@ def show(
         print_json(data)
         return
     from rich.table import Table
+    from rich.text import Text
 
     from typetele.library.taxonomy import TAXONOMY_PATH
 
-    console.print(f"[bold]{kind.name}[/] ({kind.id}) - {' > '.join(TAXONOMY_PATH[kind.category])}")
-    console.print(kind.description)
+    console.print(Text(f"{kind.name} ({kind.id}) - {' > '.join(TAXONOMY_PATH[kind.category])}", style="bold"))
+    console.print(kind.description, markup=False)
     for key, value in kind.attributes.as_dict().items():
-        console.print(f"  [cyan]{key}[/]: {value if isinstance(value, str) else ', '.join(value)}")
-    console.print(f"  [cyan]hand roles[/]: {dict(kind.hand_roles)}")
+        console.print(Text.assemble(("  " + key, "cyan"), f": {value if isinstance(value, str) else ', '.join(value)}"))
+    console.print(Text.assemble(("  hand roles", "cyan"), f": {dict(kind.hand_roles)}"))
     for role_name, role in data["roles"].items():
         console.print(
-            f"[bold]role {role_name}[/]: finger roles {role['finger_roles'] or 'each finger follows its own'}"
+            Text.assemble(
+                (f"role {role_name}", "bold"),
+                f": finger roles {role['finger_roles'] or 'each finger follows its own'}",
+            )
         )
         for hand_name, pair in role["postures"].items():
             table = Table(title=f"{hand_name}", show_edge=False)
@@ -108,25 +125,34 @@ def show(
 def validate(
     path: Path | None = typer.Argument(None, help="A type file or a directory of them (default: the whole library)."),
 ) -> None:
-    """Check type files: schema, joint names and joint limits on each hand model."""
-    from typetele.library import TypeLibrary, load_type_file
+    """Check type files: schema, joint names, joint limits on each hand model and unique ids.
 
-    if path is None:
-        library = TypeLibrary.load()
-    elif path.is_dir():
-        library = TypeLibrary.load([path], include_builtin=False)
-    else:
-        library = TypeLibrary([load_type_file(path)])
-    hands = library.validate_models()
-    console.print(f"[green]ok[/]: {len(library)} types valid on {', '.join(hands)}")
+    Every bad file gets one line (file, field, what is valid); exit code 2 if any was bad.
+    """
+    from typetele.library.library import BUILTIN_DIR, user_library_dirs, validate_type_files
+
+    paths = [path] if path is not None else [BUILTIN_DIR, *user_library_dirs()]
+    report = validate_type_files(paths)
+    for problem in report.problems:
+        print_error(str(problem))
+    checked = len(report.valid) + len(report.problems)
+    if report.problems:
+        typer.echo(f"{len(report.valid)} of {checked} type files valid; {len(report.problems)} bad")
+        raise typer.Exit(code=2)
+    if not report.valid:
+        print_error(f"no type files (*.json) in {', '.join(str(p) for p in paths)}")
+        raise typer.Exit(code=2)
+    console.print(
+        f"[green]ok[/]: {len(report.valid)} types valid on {', '.join(report.hands)}", highlight=False
+    )
 
 
 @app.command("render")
 @wrap_errors
 def render(
     type_id: str = typer.Argument(..., help="Type id."),
-    hand: str = typer.Option("leap_right", "--hand", help="Hand model."),
-    out: Path = typer.Option(..., "--out", help="PNG file to write."),
+    hand: str = typer.Option("leap_right", "--hand", callback=known_hand, help="Hand model."),
+    out: Path = typer.Option(..., "--out", callback=file_path, help="PNG file to write."),
     role: str | None = typer.Option(None, "--role", help="Role of a bimanual type (default: the hand's own)."),
     user_dir: list[Path] = USER_DIR,
 ) -> None:
@@ -137,15 +163,15 @@ def render(
     sheet = type_sheet(library.get(type_id), hand, library.vectors, role)
     out.parent.mkdir(parents=True, exist_ok=True)
     sheet.save(out)
-    console.print(f"wrote {out}")
+    typer.echo(f"wrote {out}")
 
 
 @app.command("gallery")
 @wrap_errors
 def gallery(
-    hand: str = typer.Option("leap_right", "--hand", help="Hand model."),
-    out: Path = typer.Option(..., "--out", help="PNG file to write."),
-    columns: int = typer.Option(5, help="Types per row."),
+    hand: str = typer.Option("leap_right", "--hand", callback=known_hand, help="Hand model."),
+    out: Path = typer.Option(..., "--out", callback=file_path, help="PNG file to write."),
+    columns: int = typer.Option(5, min=1, max=100, help="Types per row."),
     user_dir: list[Path] = USER_DIR,
 ) -> None:
     """One labelled contact sheet of every type (stretch | contract) for one hand."""
@@ -157,10 +183,15 @@ def gallery(
     from typetele.library.taxonomy import CATEGORIES
 
     kinds = sorted((t for t in library if hand in t.hands), key=lambda t: CATEGORIES.index(t.category))
+    if not kinds:
+        from typetele.errors import TypeteleError
+
+        with_postures = sorted({h for t in library for h in t.hands})
+        raise TypeteleError(f"no type has postures for hand {hand!r}; valid: {', '.join(with_postures)}")
     sheet = contact_sheet(kinds, hand, library.vectors, columns=columns, progress=lambda it: track(it, "rendering"))
     out.parent.mkdir(parents=True, exist_ok=True)
     sheet.save(out)
-    console.print(f"wrote {out} ({len(kinds)} types)")
+    typer.echo(f"wrote {out} ({len(kinds)} types)")
 
 
 @app.command("design")
@@ -177,15 +208,28 @@ def design(
 
 
 def _floats(text: str, what: str) -> tuple[float, float, float]:
+    import math
+
     from typetele.errors import TypeteleError
 
     try:
         values = tuple(float(v) for v in text.split(","))
     except ValueError:
         values = ()
-    if len(values) != 3:
-        raise TypeteleError(f"{what} must be three comma-separated numbers, got {text!r}")
+    if len(values) != 3 or not all(math.isfinite(v) for v in values):
+        raise TypeteleError(f"{what} must be three comma-separated finite numbers, got {text!r}")
     return values  # type: ignore[return-value]
+
+
+def _vector_option(ctx: typer.Context, param: typer.CallbackParam, value: str) -> str:
+    """Option callback: three comma-separated finite numbers."""
+    from typetele.errors import TypeteleError
+
+    try:
+        _floats(value, param.opts[0] if param.opts else "value")
+    except TypeteleError as exc:
+        raise typer.BadParameter(str(exc)) from None
+    return value
 
 
 @app.command("adjust")
@@ -193,18 +237,34 @@ def _floats(text: str, what: str) -> tuple[float, float, float]:
 def adjust(
     type_id: str = typer.Argument(..., help="The type to start from."),
     finger: list[str] = typer.Option(..., "--finger", help="Fingertip to move (repeat for several)."),
-    offset: str = typer.Option("0,0,0", "--offset", help="Translation x,y,z in m (applied to every --finger)."),
-    rotation: str = typer.Option("0,0,0", "--rotation", help="Rotation vector x,y,z in rad."),
-    frame: str = typer.Option("tip", "--frame", help="Offset frame: tip (the fingertip's own) or palm."),
-    which: str = typer.Option("contract", "--which", help="Posture to adjust: stretch, contract or both."),
+    offset: str = typer.Option(
+        "0,0,0", "--offset", callback=_vector_option, help="Translation x,y,z in m (applied to every --finger)."
+    ),
+    rotation: str = typer.Option("0,0,0", "--rotation", callback=_vector_option, help="Rotation vector x,y,z in rad."),
+    frame: str = typer.Option(
+        "tip", "--frame", callback=one_of("tip", "palm"), help="Offset frame: tip (the fingertip's own) or palm."
+    ),
+    which: str = typer.Option(
+        "contract", "--which", callback=one_of("stretch", "contract", "both"),
+        help="Posture to adjust: stretch, contract or both.",
+    ),
     new_id: str = typer.Option(..., "--new-id", help="Id of the adjusted type."),
-    out: Path = typer.Option(..., "--out", help="User library directory to write the new type file into."),
+    out: Path = typer.Option(
+        ..., "--out", callback=folder_path, help="User library directory to write the new type file into."
+    ),
+    tolerance: float = typer.Option(
+        1.0, "--tolerance", callback=number_in(0.0, 100.0, low_open=True),
+        help="Refuse if a fingertip would land further than this from its target, mm.",
+    ),
     user_dir: list[Path] = USER_DIR,
 ) -> None:
-    """Make a new type by moving fingertips of an existing one: q' = IK(FK(q) · T_delta), warm-started."""
+    """Make a new type by moving fingertips of an existing one: q' = IK(FK(q) · T_delta), warm-started.
+
+    Prints how far each moved fingertip lands from its target (the IK residual).
+    """
     import json
 
-    from typetele.library.adjust import FingertipOffset, adjust_type
+    from typetele.library.adjust import FingertipOffset, adjust_type_report
     from typetele.library.schema import parse_type
 
     library = _load(user_dir)
@@ -214,10 +274,14 @@ def adjust(
         )
         for f in finger
     ]
-    kind = adjust_type(library, type_id, offsets, new_id=new_id, which=which)
+    adjusted = adjust_type_report(library, type_id, offsets, new_id=new_id, which=which, tolerance=tolerance / 1000)
+    for (role_name, hand, posture), residuals in adjusted.residuals.items():
+        shown = "  ".join(f"{f} {r * 1000:.2f} mm" for f, r in residuals.items())
+        typer.echo(f"residual {hand} {role_name} {posture}: {shown} (tolerance {tolerance:.2f} mm)")
+    kind = adjusted.kind
     out.mkdir(parents=True, exist_ok=True)
     path = out / f"{new_id}.json"
     data = kind.as_dict()
     parse_type(data, str(path))  # the same validation as any user file
     path.write_text(json.dumps(data, indent=2) + "\n", encoding="utf-8")
-    console.print(f"wrote {path}; use it with --user-dir {out} or TYPETELE_LIBRARY={out}")
+    typer.echo(f"wrote {path}; use it with --user-dir {out} or TYPETELE_LIBRARY={out}")

@@ -10,6 +10,7 @@ import typer
 
 from typetele import __version__
 from typetele.cli import bench, library, sim_cmds
+from typetele.cli.common import OneLineErrorGroup
 from typetele.cli.dataset_cmds import app as dataset_app
 from typetele.cli.demo_cmds import demo
 from typetele.cli.mapping_cmds import calibrate, map_hands
@@ -20,6 +21,7 @@ app = typer.Typer(
     help="TypeTele: type-guided dexterous teleoperation (simulated by default).",
     no_args_is_help=True,
     pretty_exceptions_show_locals=False,
+    cls=OneLineErrorGroup,
 )
 app.add_typer(library.app, name="library", help="Browse, check and draw the manipulation type library.")
 app.add_typer(bench.app, name="bench", help="Benchmarks that print measured numbers.")

@@ -11,12 +11,24 @@ from typing import Any
 
 import typer
 
-from typetele.cli.common import print_json, user_errors
+from typetele.cli.common import (
+    check_options,
+    file_path,
+    non_negative,
+    one_of,
+    port_number,
+    positive,
+    print_json,
+    user_errors,
+)
 from typetele.errors import TypeteleError, UnknownNameError
 
 SOURCES = ("rokoko", "synthetic", "replay")
 MAPPERS = ("typetele", "dex-retargeting")
 SIDE_CHOICES = {"both": ("left", "right"), "left": ("left",), "right": ("right",)}
+
+
+_hands_option = one_of(*SIDE_CHOICES)
 
 
 def _sides(hands: str) -> tuple[str, ...]:
@@ -77,6 +89,9 @@ def calibrate(
     json_output: bool = typer.Option(False, "--json", help="End with one JSON line of the result."),
 ) -> None:
     """Record the operator's stretched and contracted hands and save the calibration."""
+    check_options(("--out", out, file_path), ("--source", source, one_of(*SOURCES)), ("--hands", hands, _hands_option),
+                  ("--settle", settle, non_negative), ("--window", window, positive), ("--port", port, port_number),
+                  ("--record", record, file_path))
     with user_errors():
         _calibrate(out, source, file, operator, hands, settle, window, host, port, actor, record, json_output)
 
@@ -151,6 +166,8 @@ def map_hands(
     json_output: bool = typer.Option(False, "--json", help="End with one JSON line of the last targets."),
 ) -> None:
     """Map the hand input through a type and show live ratios and joint targets."""
+    check_options(("--source", source, one_of(*SOURCES)), ("--mapper", mapper, one_of(*MAPPERS)),
+                  ("--duration", duration, non_negative), ("--rate", rate, positive), ("--port", port, port_number))
     with user_errors():
         _map(type_id, calibration, source, file, mapper, library, duration, rate, host, port, actor, json_output)
 

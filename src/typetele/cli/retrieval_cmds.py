@@ -6,7 +6,7 @@ from pathlib import Path
 
 import typer
 
-from typetele.cli.common import err_console, print_json, wrap_errors
+from typetele.cli.common import positive, print_json, print_warning, read_text_file, wrap_errors
 
 
 def _objects(text: str | None) -> list[str] | None:
@@ -25,7 +25,7 @@ def retrieve(
     batch: Path = typer.Option(None, "--batch", help="File with one command per line; prints one JSON plan per line."),
     base_url: str = typer.Option(None, "--base-url", help="OpenAI-compatible endpoint (openai backend)."),
     model: str = typer.Option(None, "--model", help="Model name at the endpoint (openai backend)."),
-    timeout: float = typer.Option(None, "--timeout", help="Seconds per request (openai backend)."),
+    timeout: float = typer.Option(None, "--timeout", callback=positive, help="Seconds per request (openai backend)."),
 ) -> None:
     """Decompose COMMAND into steps and give each hand a manipulation type per step."""
     from typetele.retrieval.backends import make_retriever
@@ -33,25 +33,22 @@ def retrieve(
 
     if (command is None) == (batch is None):
         raise RetrievalError("give either a COMMAND or --batch FILE (one command per line)")
+    lines = read_text_file(batch, "--batch file").splitlines() if batch is not None else []  # before the model loads
     options = {"base_url": base_url, "model": model, "timeout_s": timeout}
     retriever = make_retriever(backend, **{k: v for k, v in options.items() if v is not None})
     retriever.load()
     scene = _objects(objects)
     if batch is not None:
-        try:
-            lines = batch.read_text(encoding="utf-8").splitlines()
-        except OSError as exc:
-            raise RetrievalError(f"cannot read --batch file {batch}: {exc}") from exc
         for line in lines:
             if line.strip():
                 plan = retriever.retrieve(line.strip(), objects=scene, image=image)
                 for warning in plan.warnings:
-                    err_console.print(f"[yellow]warning:[/] {warning}", highlight=False)
+                    print_warning(warning)
                 print_json(plan.as_dict())
         return
     plan = retriever.retrieve(command, objects=scene, image=image)
     for warning in plan.warnings:
-        err_console.print(f"[yellow]warning:[/] {warning}", highlight=False)
+        print_warning(warning)
     if json_output:
         print_json(plan.as_dict())
         return

@@ -6,10 +6,10 @@ from pathlib import Path
 
 import typer
 
-from typetele.cli.common import print_json, wrap_errors
+from typetele.cli.common import file_path, make_app, parse_seeds, print_json, seeds_option, wrap_errors
 
-app = typer.Typer(no_args_is_help=True)
-tasks_app = typer.Typer(no_args_is_help=True)
+app = make_app()
+tasks_app = make_app()
 app.add_typer(tasks_app, name="tasks", help="The nine tasks of the paper.")
 
 
@@ -31,8 +31,8 @@ def list_tasks(json_output: bool = typer.Option(False, "--json", help="Print one
 @wrap_errors
 def render(
     task: str = typer.Argument(..., help="Task name (see `typetele sim tasks list`), or 'scene' for the bare robot."),
-    out: Path = typer.Option(..., "--out", help="PNG file to write."),
-    seed: int = typer.Option(0, help="Placement seed."),
+    out: Path = typer.Option(..., "--out", callback=file_path, help="PNG file to write."),
+    seed: int = typer.Option(0, min=0, help="Placement seed."),
     depth: bool = typer.Option(False, help="Also write the depth image next to it (<out>_depth.png)."),
     solved: bool = typer.Option(False, "--solved", help="Render the end of the scripted solution instead."),
 ) -> None:
@@ -77,7 +77,9 @@ def render(
 @wrap_errors
 def run(
     task: str = typer.Argument(..., help="Task name."),
-    seeds: str = typer.Option("0,1,2", help="Comma-separated placement seeds."),
+    seeds: str = typer.Option(
+        "0,1,2", callback=seeds_option, help="Placement seeds: comma-separated (0,1,2) or a range (0-9)."
+    ),
     json_output: bool = typer.Option(False, "--json", help="End with one JSON line."),
 ) -> None:
     """Play a task's scripted solution through the control stack and report success per seed."""
@@ -86,7 +88,7 @@ def run(
 
     runner = ScriptedRunner(make_task(task))
     results = []
-    for seed in (int(s) for s in seeds.split(",") if s.strip()):
+    for seed in parse_seeds(seeds):
         result = runner.run(seed)
         results.append({"seed": seed, "success": bool(result.success), "sim_time": round(result.sim_time, 2)})
         verdict = "success" if result.success else "FAILED"
