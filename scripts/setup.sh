@@ -25,7 +25,7 @@ fi
 .venv/bin/python -m pip install -q --upgrade pip
 # torch is pinned exactly: this version is the CPU wheel (a looser pin pulls a large CUDA build).
 .venv/bin/python -m pip install -q "torch==2.13.0"
-.venv/bin/python -m pip install -q -e ".[dev,voice-test]"
+.venv/bin/python -m pip install -q -e ".[dev,voice-test,hardware,realsense]"
 
 # Robot models: an offline mirror beside the repository wins; otherwise mujoco-menagerie downloads.
 env_file=.venv/etc/typetele/robots.env

@@ -147,3 +147,18 @@ def teleop(
     if json_output:
         print_json({"results": [{k: r[k] for k in ("task", "system", "success_rate", "t_all_s", "t_single_s",
                                                      "trials")} for r in report["results"]]})
+
+
+@app.command("leap")
+@wrap_errors
+def leap(
+    cycles: int = typer.Option(1000, help="Bus cycles (16 goals written + 16 motors read) to time flat out."),
+    rate_hz: float = typer.Option(100.0, "--rate", help="Rate of the driver's bus thread to hold, Hz."),
+    seconds: float = typer.Option(2.0, help="How long to run the bus thread, s."),
+    json_output: bool = typer.Option(False, "--json", help="End with one JSON line of the figures."),
+) -> None:
+    """LEAP hand loop rate against the emulated hand (another process, on a pty): read+write of 16 motors."""
+    from typetele.bench.leap import run_leap_bench
+
+    result = run_leap_bench(cycles=cycles, threaded_seconds=seconds, rate_hz=rate_hz)
+    _report(result, json_output)

@@ -12,6 +12,7 @@ from typetele import __version__
 from typetele.cli import bench, library, sim_cmds
 from typetele.cli.dataset_cmds import app as dataset_app
 from typetele.cli.demo_cmds import demo
+from typetele.cli.hw_cmds import app as hw_app
 from typetele.cli.mapping_cmds import calibrate, map_hands
 from typetele.cli.retrieval_cmds import retrieve
 
@@ -25,6 +26,7 @@ app.add_typer(library.app, name="library", help="Browse, check and draw the mani
 app.add_typer(bench.app, name="bench", help="Benchmarks that print measured numbers.")
 app.add_typer(sim_cmds.app, name="sim", help="The simulated bimanual robot and the paper's nine tasks.")
 app.add_typer(dataset_app, name="dataset", help="Inspect recorded datasets; make videos of episodes.")
+app.add_typer(hw_app, name="hw", help="Real hardware: check devices (doctor), emulate them (emulate).")
 app.command("calibrate")(calibrate)
 app.command("map")(map_hands)
 app.command("retrieve")(retrieve)
