@@ -9,6 +9,7 @@ values only and every alert bit is seen.
 
 from __future__ import annotations
 
+import time
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
@@ -43,19 +44,20 @@ class SyncReadResult:
 class DynamixelBus:
     """Motors on one serial port, Protocol 2.0.
 
-    Single-motor calls are retried ``retries`` times when no reply (or a corrupted one) comes
-    within the SDK's timeout, so one lost reply does not fail a start-up.
+    A single-motor call is tried again when no reply (or a corrupted one) comes within the
+    SDK's timeout (about 34 ms), for up to ``patience`` seconds, so that a lost reply does
+    not fail a start-up; a motor that is really absent costs that long once.
 
     Args:
         port: serial device (``/dev/serial/by-id/...``, ``/dev/ttyUSB0``, or an emulator's pty).
         baudrate: bit/s (the LEAP hand runs at 4 Mbaud).
-        retries: extra tries of a single-motor call after a timeout or a corrupted reply.
+        patience: how long single-motor calls keep trying, s.
     """
 
-    def __init__(self, port: str, baudrate: int = 4_000_000, *, retries: int = 2) -> None:
+    def __init__(self, port: str, baudrate: int = 4_000_000, *, patience: float = 0.3) -> None:
         self.port_name = port
         self.baudrate = baudrate
-        self.retries = retries
+        self.patience = patience
         self._sdk = import_sdk()
         self._port: Any = None
         self._ph: Any = None
@@ -102,11 +104,11 @@ class DynamixelBus:
     def _tries(self, call: Any) -> tuple[Any, int, int]:
         """``call() -> (payload, result, error)``, retried on a timeout or a corrupted reply."""
         lost = (self._sdk.COMM_RX_TIMEOUT, self._sdk.COMM_RX_CORRUPT)
-        for _ in range(self.retries):
+        deadline = time.monotonic() + self.patience
+        while True:
             payload, result, error = call()
-            if result not in lost:
+            if result not in lost or time.monotonic() >= deadline:
                 return payload, result, error
-        return call()
 
     def ping(self, dxl_id: int) -> tuple[int | None, int]:
         """``(model number or None when silent, status error byte)``."""

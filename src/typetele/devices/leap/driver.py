@@ -190,10 +190,10 @@ class LeapHandDriver:
         try:
             self._check_motors(bus)
             self._configure(bus)
-            for _ in range(5):  # a reply lost on a busy machine must not fail the start
+            deadline = time.monotonic() + bus.patience
+            self.step()
+            while self._state is None and time.monotonic() < deadline:  # a lost reply must not fail the start
                 self.step()
-                if self._state is not None:
-                    break
             with self._lock:
                 if self._state is None:
                     raise DeviceError(f"LEAP hand on {self.port}: the first read got no answer")
@@ -220,8 +220,12 @@ class LeapHandDriver:
         if self.bus is not None:
             try:
                 if self.torque_off_on_stop and self._dead is None:
-                    self.bus.sync_write("torque_enable", dict.fromkeys(self.ids, 0))
-            except DeviceError as exc:
+                    # one checked write per motor: the port closes next, and a sync write is not answered
+                    failed = [i for i in self.ids if not self.bus.write(i, "torque_enable", 0)[0]]
+                    if failed:
+                        log.warning("LEAP hand on %s: torque off got no answer from motor(s) %s", self.port,
+                                    ", ".join(map(str, failed)))
+            except Exception as exc:
                 log.warning("LEAP hand on %s: torque off failed: %s", self.port, exc)
             finally:
                 self.bus.close()
@@ -343,6 +347,7 @@ class LeapHandDriver:
                 "remove the cause, then reboot them: `typetele hw doctor --leap PORT --reboot`")
 
     def _configure(self, bus: DynamixelBus) -> None:
+        """Torque off, operating mode, goal current, gains, goal = present position, torque on (each write checked)."""
         g = self.gains
         plan: list[tuple[str, Any]] = [
             ("torque_enable", 0),
@@ -351,8 +356,17 @@ class LeapHandDriver:
             ("position_p_gain", lambda i: g.p_side if i in self.side_ids else g.p),
             ("position_i_gain", g.i),
             ("position_d_gain", lambda i: g.d_side if i in self.side_ids else g.d),
-            ("torque_enable", 1),
         ]
+        deadline = time.monotonic() + bus.patience
+        present = bus.sync_read(PRESENT_BLOCK_ADDRESS, PRESENT_BLOCK_SIZE, self.ids)
+        while present.missing and time.monotonic() < deadline:
+            present = bus.sync_read(PRESENT_BLOCK_ADDRESS, PRESENT_BLOCK_SIZE, self.ids)
+        if present.missing:
+            raise DeviceError(f"LEAP hand on {self.port}: no present position from motor(s) "
+                              f"{', '.join(map(str, present.missing))}")
+        here = {i: to_signed(int.from_bytes(present.data[i][6:10], "little"), 4) for i in self.ids}
+        # the goal starts where each motor is, so that torque on does not make the hand jump
+        plan += [("goal_position", lambda i: min(max(here[i], 0), TICKS_PER_TURN - 1)), ("torque_enable", 1)]
         for name, value in plan:
             for dxl_id in self.ids:
                 v = value(dxl_id) if callable(value) else value

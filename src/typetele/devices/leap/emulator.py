@@ -100,6 +100,13 @@ class EmulatedMotor:
         if bits:
             self.set("torque_enable", 0)
 
+    def place(self, position: int) -> None:
+        """Put the motor at ``position`` ticks at rest, as if the hand had been posed before power-up."""
+        self._position = float(position)
+        self._velocity = 0.0
+        self.set("present_position", position)
+        self.set("goal_position", position)
+
     def reboot(self) -> None:
         """What REBOOT does: clear the latched error, torque off, goal = present position."""
         self.set("hardware_error_status", 0)
