@@ -109,6 +109,9 @@ class DynamixelBus:
             payload, result, error = call()
             if result not in lost or time.monotonic() >= deadline:
                 return payload, result, error
+            # let a late reply land now, so that the next call's flush drops it rather than it being
+            # taken for the answer to the next request (Protocol 2.0 has no sequence numbers)
+            time.sleep(0.02)
 
     def ping(self, dxl_id: int) -> tuple[int | None, int]:
         """``(model number or None when silent, status error byte)``."""

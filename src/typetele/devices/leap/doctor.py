@@ -64,7 +64,7 @@ def check_leap(port: str, *, ids: Sequence[int] = tuple(range(16)), baudrate: in
     try:
         _check_motors(bus, list(ids), report, reboot)
         if report["motors_found"]:
-            report["read_hz"] = _read_rate(bus, report["motors_found"], read_seconds, errors)
+            report["read_hz"] = _read_rate(bus, report["motors_found"], read_seconds, report)
     except DeviceError as exc:
         errors.append(str(exc))
     finally:
@@ -114,8 +114,9 @@ def _check_motors(bus: DynamixelBus, ids: list[int], report: dict[str, Any], reb
                         "to 0 (torque off) for faster reads")
 
 
-def _read_rate(bus: DynamixelBus, ids: list[int], seconds: float, errors: list[str]) -> float:
-    """Sync reads of the present block per second over about ``seconds``."""
+def _read_rate(bus: DynamixelBus, ids: list[int], seconds: float, report: dict[str, Any]) -> float:
+    """Sync reads of the present block per second over about ``seconds``; incomplete ones are a warning
+    (a noisy cable, or a busy host) unless none completes."""
     count, failed = 0, 0
     start = time.perf_counter()
     while True:
@@ -125,6 +126,9 @@ def _read_rate(bus: DynamixelBus, ids: list[int], seconds: float, errors: list[s
         elapsed = time.perf_counter() - start
         if elapsed >= seconds or count >= 2000:
             break
-    if failed:
-        errors.append(f"{failed} of {count} sync reads were incomplete or corrupted")
+    report["read_failures"] = failed
+    if failed == count:
+        report["errors"].append(f"none of {count} sync reads of {len(ids)} motors completed")
+    elif failed:
+        report["warnings"].append(f"{failed} of {count} sync reads were incomplete or corrupted")
     return round(count / elapsed, 1)
