@@ -7,7 +7,7 @@ It follows the documented API that the bridge uses, by name and by unit:
 whose ``base.tool_pose_{x,y,z}`` are metres and ``base.tool_pose_theta_{x,y,z}`` Euler
 angles in degrees (extrinsic X-Y-Z). Like the real arm, a twist holds until the next
 command or ``Stop()`` (its ``duration`` is ignored). The arm integrates the twist into
-its pose on the clock. Standard library only: ``bridge.py --fake`` imports it beside itself.
+its pose on the clock. Standard library only (Python 3.8+): ``bridge.py --fake`` imports it beside itself.
 """
 
 from __future__ import annotations
@@ -101,7 +101,7 @@ class FakeBaseClient:
         dt, self._t = now - self._t, now
         if dt <= 0:
             return
-        self.pos = [p + v * dt for p, v in zip(self.pos, self.linear, strict=True)]
+        self.pos = [self.pos[i] + self.linear[i] * dt for i in range(3)]
         w = [math.radians(a) for a in self.angular_deg]
         angle = math.sqrt(sum(c * c for c in w)) * dt
         if angle > 0:
