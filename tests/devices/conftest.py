@@ -13,10 +13,13 @@ from __future__ import annotations
 
 import json
 import types
+from collections.abc import Iterator
 
 import lz4.frame
 import numpy as np
 import pytest
+
+from typetele.devices.leap.emulator import EmulatedLeapHand
 
 FINGERS = ("Thumb", "Index", "Middle", "Ring", "Little")
 PHALANGES = ("Proximal", "Medial", "Distal", "Tip")
@@ -144,3 +147,10 @@ def studio() -> types.SimpleNamespace:
         tpose_hand=tpose_hand,
         BODY_REST=BODY_REST,
     )
+
+
+@pytest.fixture
+def leap_hand() -> Iterator[EmulatedLeapHand]:
+    """A healthy emulated LEAP hand (16 motors, 4 Mbaud) served on a pty."""
+    with EmulatedLeapHand() as hand:
+        yield hand
