@@ -169,3 +169,23 @@ def leap(
 
     result = run_leap_bench(cycles=cycles, threaded_seconds=seconds, rate_hz=rate_hz)
     _report(result, json_output)
+
+
+@app.command("link")
+@wrap_errors
+def link(
+    commands: int = typer.Option(2000, min=10, help="Commands (zero twists and hand targets) to time."),
+    rate_hz: float = typer.Option(200.0, "--rate", callback=positive, help="Commands per second."),
+    kills: int = typer.Option(3, min=1, max=50, help="Operator processes to kill mid-motion."),
+    watchdog: float = typer.Option(0.2, "--watchdog", callback=positive, help="The station's watchdog, s."),
+    json_output: bool = typer.Option(False, "--json", help="End with one JSON line of the figures."),
+) -> None:
+    """Operator-to-robot latency p50/p99 on loopback (two processes) and link loss (SIGKILL) to arms at rest."""
+    import sys
+
+    from typetele.bench.link import run_link_bench
+    from typetele.cli.station_cmds import GIL_SWITCH_INTERVAL_S
+
+    sys.setswitchinterval(GIL_SWITCH_INTERVAL_S)
+    result = run_link_bench(commands=commands, rate_hz=rate_hz, kills=kills, watchdog_s=watchdog)
+    _report(result, json_output, number_format=".3f")

@@ -16,6 +16,7 @@ from typetele.cli.demo_cmds import demo
 from typetele.cli.hw_cmds import app as hw_app
 from typetele.cli.mapping_cmds import calibrate, map_hands
 from typetele.cli.retrieval_cmds import retrieve
+from typetele.cli.station_cmds import robot_station
 
 app = typer.Typer(
     name="typetele",
@@ -33,6 +34,7 @@ app.command("calibrate")(calibrate)
 app.command("map")(map_hands)
 app.command("retrieve")(retrieve)
 app.command("demo")(demo)
+app.command("robot-station")(robot_station)
 
 
 def _version(value: bool) -> None:
