@@ -12,7 +12,6 @@ from collections.abc import Iterator
 
 import numpy as np
 import pytest
-import zmq
 
 from typetele.control.arm_controller import ArmController
 from typetele.devices.robot import Pose
@@ -43,7 +42,7 @@ def station(sim: RealtimeSim) -> Iterator[RobotStation]:
     station.close()
 
 
-def wait_for(condition, timeout: float = 5.0, step: float = 0.01) -> bool:  # noqa: ANN001
+def wait_for(condition, timeout: float = 5.0, step: float = 0.01) -> bool:
     deadline = time.monotonic() + timeout
     while time.monotonic() < deadline:
         if condition():
@@ -62,37 +61,6 @@ def drive(robot: RemoteRobot, side: str, linear: np.ndarray, seconds: float) -> 
         sent += 1
         time.sleep(0.01)
     return sent
-
-
-class RawClient:
-    """A DEALER that sends whatever it is given (a hostile or broken client)."""
-
-    def __init__(self, url: str) -> None:
-        self.context = zmq.Context()
-        self.sock = self.context.socket(zmq.DEALER)
-        self.sock.linger = 0
-        self.sock.connect(url)
-        self.seq = 0
-
-    def send(self, kind: str, fields: dict | None = None, arrays: dict | None = None, seq: int | None = None) -> None:
-        self.seq = self.seq + 1 if seq is None else seq
-        self.sock.send(encode(kind, self.seq, time.monotonic(), fields, arrays))
-
-    def replies(self, timeout: float = 1.0, count: int | None = None) -> list[dict]:
-        """The replies within ``timeout`` s (or the first ``count``), as dicts of kind and fields."""
-        from typetele.station.transport import COMMAND_LIMITS, decode
-
-        out: list[dict] = []
-        deadline = time.monotonic() + timeout
-        while (count is None or len(out) < count) and time.monotonic() < deadline \
-                and self.sock.poll(max(1, int((deadline - time.monotonic()) * 1000))):
-            message = decode(self.sock.recv(), COMMAND_LIMITS)
-            out.append({"kind": message.kind, **message.fields})
-        return out
-
-    def close(self) -> None:
-        self.sock.close(0)
-        self.context.term()
 
 
 def test_the_remote_rig_mirrors_the_station_rig(station: RobotStation, sim: RealtimeSim) -> None:
@@ -151,8 +119,8 @@ def test_the_arm_controller_closes_its_loop_over_the_link(station: RobotStation)
         assert reached, f"palm still {np.linalg.norm(arm.read_pose().pos - target.pos) * 1e3:.1f} mm away"
 
 
-def test_malformed_frames_are_counted_and_dropped_and_the_station_goes_on(station: RobotStation) -> None:
-    raw = RawClient(station.url)
+def test_malformed_frames_are_counted_and_dropped_and_the_station_goes_on(station: RobotStation, raw_client) -> None:
+    raw = raw_client(station.url)
     try:
         garbage = [b"", b"TT", b"GET / HTTP/1.1\r\n\r\n", b"TT\x01Q\x00\x00\x00\x03\xc1\xc1\xc1",
                    __import__("pickle").dumps({"kind": "twist"}), b"TT\x01Q" + b"\xff" * 4 + b"x" * 32,
@@ -176,8 +144,8 @@ def test_malformed_frames_are_counted_and_dropped_and_the_station_goes_on(statio
         raw.close()
 
 
-def test_commands_without_hello_move_nothing(station: RobotStation) -> None:
-    raw = RawClient(station.url)
+def test_commands_without_hello_move_nothing(station: RobotStation, raw_client) -> None:
+    raw = raw_client(station.url)
     try:
         for _ in range(5):
             raw.send("twist", {"side": "left"}, {"linear": [0.2, 0, 0], "angular": Z})
@@ -189,8 +157,8 @@ def test_commands_without_hello_move_nothing(station: RobotStation) -> None:
         raw.close()
 
 
-def test_replayed_sequence_numbers_are_refused(station: RobotStation) -> None:
-    raw = RawClient(station.url)
+def test_replayed_sequence_numbers_are_refused(station: RobotStation, raw_client) -> None:
+    raw = raw_client(station.url)
     try:
         raw.send("hello", {"client": "raw", "version": 1})
         assert raw.replies(1.0, count=1)[0]["kind"] == "welcome"
@@ -204,10 +172,10 @@ def test_replayed_sequence_numbers_are_refused(station: RobotStation) -> None:
         raw.close()
 
 
-def test_one_operator_at_a_time_and_takeover_after_link_loss(sim: RealtimeSim) -> None:
+def test_one_operator_at_a_time_and_takeover_after_link_loss(sim: RealtimeSim, raw_client) -> None:
     assert sim.rig is not None
     with RobotStation(sim.rig, LOOPBACK, config=StationConfig(watchdog_s=1.0)) as station:
-        raw = RawClient(station.url)  # holds the link, then goes silent as a dead process would
+        raw = raw_client(station.url)  # holds the link, then goes silent as a dead process would
         try:
             raw.send("hello", {"client": "first", "version": 1})
             assert raw.replies(1.0, count=1)[0]["kind"] == "welcome"
@@ -271,11 +239,11 @@ def test_a_station_that_goes_away_makes_reads_fail(sim: RealtimeSim) -> None:
 
 
 def test_no_station_is_a_clear_error() -> None:
-    with pytest.raises(LinkError, match="no robot station answered at tcp://127.0.0.1:9"):
+    with pytest.raises(LinkError, match=r"no robot station answered at tcp://127\.0\.0\.1:9 "):
         connect_robot("tcp://127.0.0.1:9", config=LinkConfig(connect_timeout_s=0.3))
 
 
-def test_the_token_is_checked_by_the_handshake(sim: RealtimeSim) -> None:
+def test_the_token_is_checked_by_the_handshake(sim: RealtimeSim, raw_client) -> None:
     assert sim.rig is not None
     token = "correct-horse-battery"
     with RobotStation(sim.rig, LOOPBACK, token=token) as station:
@@ -286,7 +254,7 @@ def test_the_token_is_checked_by_the_handshake(sim: RealtimeSim) -> None:
         with connect_robot(station.url, token=token) as robot:
             assert robot.rig.arms["left"].read_pose() is not None  # type: ignore[union-attr]
         assert station.stats()["auth_refused"] >= 1
-        raw = RawClient(station.url)  # no credentials at all: nothing gets through
+        raw = raw_client(station.url)  # no credentials at all: nothing gets through
         try:
             raw.send("hello", {"client": "intruder", "version": 1})
             assert raw.replies(0.5) == []

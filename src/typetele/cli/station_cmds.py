@@ -6,7 +6,7 @@ from pathlib import Path
 
 import typer
 
-from typetele.cli.common import file_path, non_negative, positive, print_json, wrap_errors
+from typetele.cli.common import file_path, folder_path, non_negative, positive, print_json, wrap_errors
 
 GIL_SWITCH_INTERVAL_S = 0.0005  # a thread woken by a command gets the interpreter within half a millisecond
 
@@ -54,6 +54,9 @@ def robot_station(
     watchdog: float = typer.Option(0.2, "--watchdog", callback=positive,
                                    help="Silence from the operator that stops the arms, s."),
     fake_arms: bool = typer.Option(False, "--fake-arms", help="A rig's arms from the Kortex bridge's simulated arm."),
+    record: Path = typer.Option(None, "--record", callback=folder_path,
+                                help="Record here (DIR/dataset.zarr) when the operator starts an episode."),
+    record_fps: float = typer.Option(15.0, "--record-fps", callback=positive, help="Recording rate, frames/s."),
     seconds: float = typer.Option(0.0, "--seconds", callback=non_negative,
                                   help="Stop after this long (0: until Ctrl-C or SIGTERM)."),
     ready_file: Path = typer.Option(None, "--ready-file", callback=file_path,
@@ -61,7 +64,7 @@ def robot_station(
     json_output: bool = typer.Option(False, "--json", help="At the end, print the station's counters as one JSON "
                                      "line."),
 ) -> None:
-    """Run the robot side: drivers, twist guards, watchdogs and the state and camera streams.
+    """Run the robot side: drivers, twist guards, watchdogs, the recorder and the state and camera streams.
 
     The operator connects with `typetele teleop --robot tcp://HOST:PORT`. Losing the
     operator for --watchdog seconds stops every arm; the hands hold.
@@ -71,6 +74,7 @@ def robot_station(
     import sys
     import threading
 
+    from typetele.errors import TypeteleError
     from typetele.station.auth import check_bind, check_token
     from typetele.station.robot_station import RobotStation, StationConfig
     from typetele.station.robots import open_station_robot
@@ -78,6 +82,8 @@ def robot_station(
 
     endpoint = parse_endpoint(bind, what="--bind")
     check_bind(endpoint, check_token(token))
+    if record is not None and not camera:
+        raise TypeteleError("--record needs the camera (drop --no-camera)")
     sys.setswitchinterval(GIL_SWITCH_INTERVAL_S)
     done = threading.Event()
     previous = signal.signal(signal.SIGTERM, lambda *_: done.set())
@@ -87,11 +93,12 @@ def robot_station(
     station = None
     try:
         config = StationConfig(watchdog_s=watchdog, state_hz=state_hz, camera_hz=camera_hz,
-                               workspace=served.workspace, name=served.name)
-        station = RobotStation(served.rig, endpoint, token=token, config=config).start()
+                               workspace=served.workspace, name=served.name, record_fps=record_fps)
+        station = RobotStation(served.rig, endpoint, token=token, config=config, record_dir=record).start()
         typer.echo(f"robot station: serving the {served.name} on {station.url} (streams on port "
                    f"{station.stream_port}), watchdog {watchdog * 1e3:.0f} ms, "
-                   f"{'token required' if token else 'no token (loopback)'}; Ctrl-C to stop", err=True)
+                   f"{'token required' if token else 'no token (loopback)'}"
+                   f"{f', recording into {record}' if record else ''}; Ctrl-C to stop", err=True)
         if ready_file is not None:
             _write_ready(ready_file, station.url)
         with contextlib.suppress(KeyboardInterrupt):

@@ -128,7 +128,8 @@ class RemoteRobot:
         self._one_way: deque[float] = deque(maxlen=self.config.history)
         self._state: tuple[float, Message] | None = None
         self._frame: RGBDFrame | None = None
-        self._reports: dict[int, dict[str, Any]] = {}
+        self._reports: dict[int, tuple[bool, Any]] = {}
+        self._waiting: set[int] = set()
         self._report_event = threading.Condition()
         self.sent = 0
         self.acked = 0
@@ -297,7 +298,7 @@ class RemoteRobot:
         """Queue a command for the link thread (thread-safe, never blocks); its sequence number."""
         if self._thread is None:
             raise LinkError(f"the link to {self.url} is closed")
-        if self.config.observer and kind not in ("stats", "bye"):
+        if self.config.observer and kind != "stats":
             raise LinkError(f"an observer of {self.url} sends no {kind!r} commands")
         seq = self._enqueue(kind, fields, arrays)
         with contextlib.suppress(BlockingIOError, OSError):
@@ -311,17 +312,42 @@ class RemoteRobot:
     def resume(self) -> None:
         self.send("resume")
 
-    def station_stats(self, timeout: float = 2.0) -> dict[str, Any]:
-        """The station's counters (:meth:`RobotStation.stats`), asked over the link."""
-        seq = self.send("stats")
+    def request(self, kind: str, fields: dict[str, Any] | None = None, timeout: float = 5.0) -> dict[str, Any]:
+        """Send a command the station answers with a report (``stats``, ``record``); the report's contents.
+
+        Raises :class:`LinkError` when the station refuses it or does not answer within ``timeout`` s.
+        """
+        with self._report_event:
+            seq = self.send(kind, fields)
+            self._waiting.add(seq)
         deadline = time.monotonic() + timeout
         with self._report_event:
-            while seq not in self._reports:
-                left = deadline - time.monotonic()
-                if left <= 0:
-                    raise LinkError(f"the robot station at {self.url} did not report its stats within {timeout:g} s")
-                self._report_event.wait(left)
-            return self._reports.pop(seq)
+            try:
+                while seq not in self._reports:
+                    left = deadline - time.monotonic()
+                    if left <= 0:
+                        raise LinkError(f"the robot station at {self.url} did not answer {kind!r} within "
+                                        f"{timeout:g} s")
+                    self._report_event.wait(left)
+                ok, value = self._reports.pop(seq)
+            finally:
+                self._waiting.discard(seq)
+        if not ok:
+            raise LinkError(f"the robot station at {self.url} refused {kind!r}: {value}")
+        return value
+
+    def station_stats(self, timeout: float = 2.0) -> dict[str, Any]:
+        """The station's counters (:meth:`RobotStation.stats`), asked over the link."""
+        return self.request("stats", timeout=timeout)
+
+    def recorder(self, sources: Any) -> Any:
+        """A :class:`~typetele.station.recording.RemoteRecorder` on the station for a session's ``sources``.
+
+        Pass this method as a session's ``recorder`` (``Session(..., recorder=robot.recorder)``).
+        """
+        from typetele.station.recording import RemoteRecorder
+
+        return RemoteRecorder(self, sources)
 
     # ------------------------------------------------------------------ link thread
     def _run(self) -> None:
@@ -401,18 +427,24 @@ class RemoteRobot:
                 if not f["ok"]:
                     self.errors += 1
                     self.last_error = f.get("error", "refused")
+                    self._answer(f["ack"], False, self.last_error)
             elif reply.kind == "report":
                 self._pending.pop(f["ack"], None)
-                with self._report_event:
-                    self._reports[f["ack"]] = f["stats"]
-                    self._report_event.notify_all()
+                self._answer(f["ack"], True, f["stats"])
             elif reply.kind == "refused":
                 self._pending.pop(f["ack"], None)
+                self._answer(f["ack"], False, f["reason"])
                 if f["reason"].startswith(("not_driver", "busy")):  # the station will not take our commands
                     self.refusal = f["reason"]
                 else:
                     self.errors += 1
                     self.last_error = f["reason"]
+
+    def _answer(self, seq: int, ok: bool, value: Any) -> None:
+        with self._report_event:
+            if seq in self._waiting:
+                self._reports[seq] = (ok, value)
+                self._report_event.notify_all()
 
     def _receive_stream(self, topic: bytes, sub: Any) -> None:
         import zmq

@@ -5,14 +5,17 @@ drivers from a rig file) for one operator at a time, over ZeroMQ (observers, who
 hello as such, may read the streams meanwhile):
 
 - a ROUTER socket takes commands (hello, heartbeat, twist, hand, halt, stop,
-  resume, stats, bye) and acknowledges each one at once, echoing the sender's time so the
-  operator measures the round trip;
+  resume, stats, record, annotate, bye) and acknowledges each one at once, echoing the
+  sender's time so the operator measures the round trip;
 - a PUB socket (the ROUTER's port + 1) streams the robot's state at ``state_hz`` and
   camera frames at ``camera_hz``; subscribers keep only the newest (CONFLATE);
 - each arm's twist passes a :class:`~typetele.station.guard.TwistGuard`;
 - a watchdog thread stops every arm (zero twist, and ``stop()`` where the driver has
   one, e.g. Kortex ``Base.Stop()``) when the operator has been silent for
-  ``watchdog_s``, and one arm when its twists stopped coming; the hands hold.
+  ``watchdog_s``, and one arm when its twists stopped coming; the hands hold;
+- with ``record_dir``, a :class:`~typetele.station.recording.StationRecorder` records
+  the station's camera and state with the operator's actions and types; an episode
+  open when the operator goes away is committed.
 
 Threads: *link* (both sockets; never blocks on a peer), *watchdog*, *state*
 (samples the drivers) and *camera*. Driver calls are serialised by one lock.
@@ -28,16 +31,19 @@ import time
 from collections import Counter, deque
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from typetele.control.safety import WorkspaceBox
+from typetele.devices.robot import RGBDFrame
 from typetele.errors import TypeteleError
 from typetele.robots.fingers import SIDES
 from typetele.station.auth import TokenAuthenticator, check_bind, check_token, server_sockets
 from typetele.station.errors import EndpointError, MalformedFrame
 from typetele.station.guard import GuardConfig, TwistGuard
+from typetele.station.recording import StationRecorder
 from typetele.station.transport import (
     COMMAND,
     COMMAND_LIMITS,
@@ -67,6 +73,7 @@ class StationConfig:
         workspace: side -> the palm's box in that arm's base frame (m), enforced on twists
             (default: the rig's own boxes, where it has them).
         name: what the station calls itself in its welcome.
+        record_fps: recording rate beside the robot (with ``record_dir``), frames/s.
     """
 
     watchdog_s: float = 0.2
@@ -76,9 +83,10 @@ class StationConfig:
     guard: GuardConfig = field(default_factory=GuardConfig)
     workspace: dict[str, WorkspaceBox] = field(default_factory=dict)
     name: str = "typetele robot station"
+    record_fps: float = 15.0
 
     def __post_init__(self) -> None:
-        for name in ("watchdog_s", "state_hz", "camera_hz", "watch_hz"):
+        for name in ("watchdog_s", "state_hz", "camera_hz", "watch_hz", "record_fps"):
             value = getattr(self, name)
             if not (np.isfinite(value) and value > 0):
                 raise TypeteleError(f"StationConfig.{name} must be a finite number > 0, got {value!r}")
@@ -103,11 +111,13 @@ class RobotStation:
         endpoint: where the ROUTER binds (port 0: a free one); the PUB takes the next port.
         token: the shared secret clients must present; required off loopback.
         config: settings.
+        record_dir: record here (``dataset.zarr``) when the operator says so; ``None``: no recording.
         clock: monotonic seconds (also the time in every header).
     """
 
     def __init__(self, rig: Rig, endpoint: Endpoint, *, token: str | None = None,
-                 config: StationConfig | None = None, clock: Callable[[], float] = time.monotonic) -> None:
+                 config: StationConfig | None = None, record_dir: Path | None = None,
+                 clock: Callable[[], float] = time.monotonic) -> None:
         self.token = check_token(token)
         check_bind(endpoint, self.token)
         self.rig = rig
@@ -145,6 +155,10 @@ class RobotStation:
         self._wake_r, self._wake_w = os.pipe()
         os.set_blocking(self._wake_r, False)
         os.set_blocking(self._wake_w, False)
+        self.record_dir = record_dir
+        self.recorder: StationRecorder | None = None
+        self._frame: RGBDFrame | None = None
+        self._record_state: np.ndarray | None = None
         self._reply_seq = 0
         self._seq = Counter[str]()
         self.started = False
@@ -161,6 +175,8 @@ class RobotStation:
 
         if self.started:
             raise TypeteleError("the robot station is already running")
+        if self.record_dir is not None:
+            self.recorder = self._open_recorder(self.record_dir)
         self._context = zmq.Context()
         try:
             if self.token is not None:
@@ -190,6 +206,22 @@ class RobotStation:
         self.started = True
         return self
 
+    def _open_recorder(self, folder: Path) -> StationRecorder:
+        if self.rig.camera is None:
+            raise TypeteleError("recording beside the robot needs its camera (the station has none)")
+        if set(self.sides) != set(SIDES) or set(self.hand_sides) != set(SIDES):
+            raise TypeteleError("recording needs both arms and both hands")
+        k = self.rig.camera.intrinsics
+        return StationRecorder(folder, camera=lambda: self._frame, state=self._measured_state,
+                               rgb_shape=(k.height, k.width), fps=self.config.record_fps,
+                               metadata={"station": self.config.name})
+
+    def _measured_state(self) -> np.ndarray:
+        state = self._record_state
+        if state is None:
+            raise TypeteleError("no robot state yet")
+        return state
+
     def _bind(self, sock: Any, port: int) -> int:
         import zmq
 
@@ -213,7 +245,15 @@ class RobotStation:
                 log.error("%s did not end within %.1f s", thread.name, timeout)
         self._threads.clear()
         self._close_sockets()
+        self._close_recorder("the robot station is shutting down")
         self.started = False
+
+    def _close_recorder(self, why: str) -> None:
+        if self.recorder is not None:
+            index = self.recorder.close()
+            if index is not None:
+                log.info("%s: episode %d committed", why, index)
+            self.recorder = None
 
     def _close_sockets(self) -> None:
         for sock in (self._router, self._pub):
@@ -322,7 +362,10 @@ class RobotStation:
             log.info("the operator %s is back", driver.client)
         error = None
         try:
-            self._handle(identity, message, rx)
+            report = self._handle(identity, message, rx)
+            if report is not None:  # a request: its report is the answer
+                self._reply(identity, "report", {"ack": message.seq, "stats": report})
+                return
         except TypeteleError as exc:
             error = str(exc)
         except Exception as exc:  # a driver failing: stop the arms, keep the link
@@ -382,8 +425,16 @@ class RobotStation:
         except zmq.ZMQError:  # the peer went away (or its queue is full): nothing to tell it
             self.published["reply_dropped"] += 1
 
-    def _handle(self, identity: bytes, message: Message, rx: float) -> None:
+    def _handle(self, identity: bytes, message: Message, rx: float) -> dict[str, Any] | None:
+        """Carry out one command of the driving operator; a report for a request (``record``), else ``None``."""
         kind, fields, arrays = message.kind, message.fields, message.arrays
+        if kind in ("record", "annotate"):
+            if self.recorder is None:
+                raise TypeteleError("this robot station does not record: start it with --record DIR")
+            if kind == "annotate":
+                self.recorder.annotate(arrays["action"], fields["types"])
+                return None
+            return self.recorder.command(fields["action"])
         if kind == "twist":
             side = self._side(fields["side"], self.sides, "arm")
             with self._drive_lock:
@@ -417,12 +468,19 @@ class RobotStation:
             with self._drive_lock:
                 self._stop_arms("the operator left")
                 self._driver = None
+            self._end_episode("the operator left")
 
     @staticmethod
     def _side(side: str, valid: tuple[str, ...], what: str) -> str:
         if side not in valid:
             raise TypeteleError(f"no {what} {side!r} on this robot (valid: {', '.join(valid)})")
         return side
+
+    def _end_episode(self, why: str) -> None:
+        """Commit an open episode (the operator is gone: what was recorded is kept)."""
+        if self.recorder is not None and self.recorder.writer.in_episode:
+            index = self.recorder.command("stop")["episode"]
+            log.warning("%s: recording stopped, episode %s committed", why, index)
 
     # ------------------------------------------------------------------ stopping
     def _stop_arms(self, reason: str) -> None:
@@ -445,20 +503,30 @@ class RobotStation:
 
     def _watch_loop(self) -> None:
         period = 1.0 / self.config.watch_hz
-        timeout = self.config.watchdog_s
         while not self._stop.wait(period):
-            now = self.clock()
-            with self._drive_lock:
-                driver = self._driver
-                if driver is not None and not driver.lost and now - driver.last_heard > timeout:
-                    driver.lost = True
-                    self._stop_arms(f"link lost: nothing from {driver.client!r} for {timeout * 1e3:.0f} ms")
-                    self.link_losses.append({"heard_last": driver.last_heard, "stopped_at": self.clock()})
-                    log.warning("link to the operator %r lost: arms stopped", driver.client)
-                for side, guard in self.guards.items():
-                    if guard.moving and guard.last_command is not None and now - guard.last_command > timeout:
-                        self._stop_arm(side, f"no twist for the {side} arm for {timeout * 1e3:.0f} ms")
-                        self.arm_timeouts += 1
+            try:
+                self._watch(self.clock())
+            except Exception as exc:  # the watchdog must outlive anything it calls
+                log.error("the robot station's watchdog: %s: %s", type(exc).__name__, exc)
+                self.driver_errors.append(f"watchdog: {type(exc).__name__}: {exc}")
+
+    def _watch(self, now: float) -> None:
+        """Stop every arm when the operator has gone quiet; stop an arm whose twists stopped coming."""
+        timeout = self.config.watchdog_s
+        lost = False
+        with self._drive_lock:
+            driver = self._driver
+            if driver is not None and not driver.lost and now - driver.last_heard > timeout:
+                driver.lost = lost = True
+                self._stop_arms(f"link lost: nothing from {driver.client!r} for {timeout * 1e3:.0f} ms")
+                self.link_losses.append({"heard_last": driver.last_heard, "stopped_at": self.clock()})
+                log.warning("link to the operator %r lost: arms stopped", driver.client)
+            for side, guard in self.guards.items():
+                if guard.moving and guard.last_command is not None and now - guard.last_command > timeout:
+                    self._stop_arm(side, f"no twist for the {side} arm for {timeout * 1e3:.0f} ms")
+                    self.arm_timeouts += 1
+        if lost:
+            self._end_episode("link lost")
 
     # ------------------------------------------------------------------ streams
     def _next_seq(self, topic: str) -> int:
@@ -484,8 +552,14 @@ class RobotStation:
     def _state_frame(self) -> bytes:
         rig = self.rig
         poses = {s: rig.arms[s].read_pose() for s in self.sides}
+        joints = {s: rig.hands[s].read_joints() for s in self.hand_sides}
         with self._state_lock:
             self._positions = {s: p.pos for s, p in poses.items()}
+        if self.recorder is not None:
+            from typetele.record.frame import pack_state
+
+            palms = {s: rig.world_T_base[s].compose(poses[s]) for s in SIDES}
+            self._record_state = pack_state(palms["left"], palms["right"], joints["left"], joints["right"])
         driver = self._driver
         reason = self._estop_reason or self._fault or (f"link lost ({driver.client!r})" if driver and driver.lost
                                                        else "")
@@ -494,7 +568,7 @@ class RobotStation:
         arrays = {"pos": np.stack([poses[s].pos for s in self.sides]),
                   "quat": np.stack([poses[s].quat for s in self.sides]),
                   "twist": np.stack([self.guards[s].applied for s in self.sides]),
-                  "q": np.stack([rig.hands[s].read_joints() for s in self.hand_sides]),
+                  "q": np.stack([joints[s] for s in self.hand_sides]),
                   "effort": np.stack([rig.hands[s].read_effort() for s in self.hand_sides])}
         return encode("state", self._next_seq("state"), self.clock(), fields, arrays)
 
@@ -509,6 +583,7 @@ class RobotStation:
                 frame = camera.read()
                 if frame is not None and frame.stamp != last_stamp:
                     last_stamp = frame.stamp
+                    self._frame = frame
                     k = frame.intrinsics
                     self._post("camera", encode(
                         "frame", self._next_seq("camera"), self.clock(),
@@ -543,4 +618,5 @@ class RobotStation:
             "estop": self._estop_reason,
             "fault": self._fault,
             "driver_errors": list(self.driver_errors),
+            "recording": None if self.recorder is None else self.recorder.status(),
         }

@@ -96,6 +96,8 @@ SCHEMA: dict[str, KindSpec] = {
     "stop": KindSpec(COMMAND, {"reason": ("str", _REQ)}),
     "resume": KindSpec(COMMAND),
     "stats": KindSpec(COMMAND),
+    "record": KindSpec(COMMAND, {"action": ("str", _REQ)}),
+    "annotate": KindSpec(COMMAND, {"types": ("list", _REQ)}, {"action": ("<f4", (44,))}),
     "bye": KindSpec(COMMAND),
     # station -> operator
     "welcome": KindSpec(REPLY, {"station": ("str", _REQ), "watchdog_s": ("float", _REQ), "stream_port": ("int", _REQ),
