@@ -90,3 +90,24 @@ def test_replay_file_errors_name_the_line(tmp_path: Path) -> None:
     path.write_text('{"format": "other"}\n')
     with pytest.raises(StreamFileError, match="not a wrist stream"):
         read_wrist_stream(path)
+
+
+def test_a_lost_wrist_pose_is_written_as_strict_json_and_replays_as_missing(tmp_path: Path) -> None:
+    """A pose that went non-finite (tracking lost) is written as null, never as bare NaN that the reader refuses."""
+    import json
+    from types import SimpleNamespace
+
+    lost = SimpleNamespace(pos=np.array([np.nan, 0.0, 1.0]), quat=np.array([1.0, 0.0, 0.0, 0.0]))
+    frames = [WristFrame(Pose([0, 0, 1], YAW90), None, {}, timestamp=0.0),
+              WristFrame(lost, Pose([0, -0.2, 1], [1, 0, 0, 0]), {}, timestamp=0.1)]
+    path = write_wrist_stream(tmp_path / "w.jsonl", frames)
+
+    def refuse(name: str) -> None:
+        raise AssertionError(f"bare {name} in the stream file")
+
+    for line in path.read_text(encoding="utf-8").splitlines():
+        json.loads(line, parse_constant=refuse)
+    back = read_wrist_stream(path)
+    assert back[1].left is None and back[1].right is not None
+    with pytest.raises(StreamFileError, match="timestamp"):
+        write_wrist_stream(tmp_path / "bad.jsonl", [WristFrame(None, None, {}, timestamp=float("nan"))])

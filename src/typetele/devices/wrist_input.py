@@ -216,7 +216,10 @@ class ScriptedWristInput:
 
 # ---------------------------------------------------------------- JSON Lines streams
 def _pose_json(pose: Pose | None) -> dict[str, list[float]] | None:
-    return None if pose is None else {"pos": np.round(pose.pos, 7).tolist(), "quat": np.round(pose.quat, 8).tolist()}
+    """A pose as JSON; a lost (``None``) or non-finite pose is written as ``null``, so the file stays strict JSON."""
+    if pose is None or not (np.isfinite(pose.pos).all() and np.isfinite(pose.quat).all()):
+        return None
+    return {"pos": np.round(pose.pos, 7).tolist(), "quat": np.round(pose.quat, 8).tolist()}
 
 
 def _parse_pose(value: Any, source: str, line: int, side: str) -> Pose | None:
@@ -254,9 +257,11 @@ def write_wrist_stream(path: Path | str, frames: Iterable[WristFrame]) -> Path:
     with path.open("w", encoding="utf-8") as f:
         f.write(json.dumps(stream_header(WRIST_STREAM_FORMAT, WRIST_STREAM_VERSION)) + "\n")
         for frame in frames:
+            if not np.isfinite(frame.timestamp):
+                raise StreamFileError(str(path), None, f"a frame's timestamp is {frame.timestamp}; it must be finite")
             entry = {"t": frame.timestamp, "left": _pose_json(frame.left), "right": _pose_json(frame.right),
                      "buttons": {side: b.to_json() for side, b in frame.buttons.items()}}
-            f.write(json.dumps(entry) + "\n")
+            f.write(json.dumps(entry, allow_nan=False) + "\n")
     return path
 
 
