@@ -8,7 +8,7 @@ import numpy as np
 import numpy.typing as npt
 
 from typetele.control.safety import EmergencyStop
-from typetele.devices.robot import HandDriver
+from typetele.core.drivers import HandDriver
 from typetele.errors import TypeteleError
 
 FloatArray = npt.NDArray[np.float64]
