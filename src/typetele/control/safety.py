@@ -10,6 +10,7 @@ from dataclasses import dataclass
 import numpy as np
 import numpy.typing as npt
 
+from typetele.core.pose import PoseError
 from typetele.errors import TypeteleError
 
 FloatArray = npt.NDArray[np.float64]
@@ -17,22 +18,42 @@ FloatArray = npt.NDArray[np.float64]
 
 @dataclass(frozen=True)
 class WorkspaceBox:
-    """An axis-aligned box (in the controller's frame) that wrist targets are clamped into, m."""
+    """An axis-aligned box (in the controller's frame) that wrist targets are clamped into, m.
+
+    ``lower`` and ``upper`` are (3,) finite corners with ``lower < upper`` on every axis.
+    """
 
     lower: FloatArray
     upper: FloatArray
 
     def __post_init__(self) -> None:
-        lower = np.asarray(self.lower, dtype=np.float64).reshape(3)
-        upper = np.asarray(self.upper, dtype=np.float64).reshape(3)
+        lower = np.array(self.lower, dtype=np.float64).reshape(3)
+        upper = np.array(self.upper, dtype=np.float64).reshape(3)
+        if not (np.isfinite(lower).all() and np.isfinite(upper).all()):
+            raise TypeteleError(f"workspace box corners must be finite (m), got {lower} and {upper}")
         if np.any(lower >= upper):
             raise TypeteleError(f"workspace box needs lower < upper on every axis, got {lower} and {upper}")
         object.__setattr__(self, "lower", lower)
         object.__setattr__(self, "upper", upper)
 
     def clamp(self, position: FloatArray) -> FloatArray:
-        """The nearest point of the box to ``position`` (3,) m."""
-        return np.clip(position, self.lower, self.upper)
+        """The nearest point of the box to ``position`` (3,) m; :class:`PoseError` if it is not finite.
+
+        A NaN has no nearest point (``np.clip`` would pass it through), and an infinite
+        coordinate means the input is broken, not that the target is at the wall.
+        """
+        p = np.asarray(position, dtype=np.float64).reshape(3)
+        if not np.isfinite(p).all():
+            raise PoseError(f"workspace box: position {p.tolist()} m is not finite (NaN/inf); nothing to clamp")
+        return np.clip(p, self.lower, self.upper)
+
+    def __eq__(self, other: object) -> bool:
+        if not isinstance(other, WorkspaceBox):
+            return NotImplemented
+        return bool(np.array_equal(self.lower, other.lower) and np.array_equal(self.upper, other.upper))
+
+    def __hash__(self) -> int:
+        return hash((tuple(self.lower.tolist()), tuple(self.upper.tolist())))
 
     def contains(self, position: FloatArray) -> bool:
         return bool(np.all(position >= self.lower) and np.all(position <= self.upper))
