@@ -21,6 +21,11 @@ def test_demo_writes_dataset_video_and_summary(tmp_path):
     episode = summary["episodes"][0]
     assert episode["frames"] == 5 and episode["fps"] == 5.0 and isinstance(episode["success"], bool)
     assert summary["plan"]["steps"][0]["right"] == "power_sphere_grasp"
+    from typetele.sim.workspace import table_workspace
+
+    for side in ("left", "right"):  # the demo's sessions bound the arms by the table's box
+        assert summary["workspace"][side]["lower"] == table_workspace(side).lower.tolist()
+        assert summary["workspace"][side]["upper"] == table_workspace(side).upper.tolist()
     reader = DatasetReader(out / "dataset.zarr")
     assert reader.num_episodes == 1 and len(reader.episode(0)) == 5 and reader.has_rgb
     frame = reader.frame(0, 4)

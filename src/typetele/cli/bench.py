@@ -118,6 +118,20 @@ def latency(
     _report(result, json_output, number_format=".4g")
 
 
+@app.command("faults")
+@wrap_errors
+def faults(
+    floods: int = typer.Option(10000, min=1, help="Non-finite targets per flood (with a workspace box, then without)."),
+    seed: int = typer.Option(0, help="Seed of the flood's mix of NaN, inf and zero-quaternion targets."),
+    json_output: bool = typer.Option(False, "--json", help="End with one JSON line of the figures."),
+) -> None:
+    """Arm faults in simulation: NaN/inf floods (non-finite commands that reached a driver, goal 0) and the
+    time and travel until a dead or stalled control thread's arm is stopped."""
+    from typetele.bench.faults import run_faults_bench
+
+    _report(run_faults_bench(floods=floods, seed=seed), json_output)
+
+
 @app.command("teleop")
 @wrap_errors
 def teleop(

@@ -15,8 +15,8 @@ import mujoco
 import numpy as np
 import numpy.typing as npt
 
-from typetele.control.rotations import orientation_error, quat_from_rotvec, quat_mul, quat_normalize
-from typetele.devices.robot import Pose
+from typetele.core.pose import Pose
+from typetele.core.rotations import orientation_error, quat_from_rotvec, quat_mul, quat_normalize
 from typetele.errors import TypeteleError
 from typetele.robots.arm import FLANGE_SITE, build_arm_spec, load_arm
 from typetele.robots.fingers import Side
@@ -85,9 +85,9 @@ class ArmIK:
 
 
 class SimArm:
-    """:class:`~typetele.devices.robot.ArmDriver` for one simulated arm (thread-safe commands).
+    """:class:`~typetele.core.drivers.StoppableArmDriver` for one simulated arm (thread-safe commands).
 
-    ``send_twist`` and ``read_pose`` may be called from any thread; ``servo``,
+    ``send_twist``, ``read_pose`` and ``stop`` may be called from any thread; ``servo``,
     ``sync`` and ``reset`` are called by :class:`~typetele.sim.world.World` on the
     simulation thread.
     """
@@ -101,13 +101,14 @@ class SimArm:
         self._dofadr = np.array([model.joint(n).dofadr[0] for n in self.joint_names])
         self._act = np.array([model.actuator(n).id for n in self.joint_names])
         self._tool_site = model.site(f"{p}hand_{WRIST_SITE}").id
-        self.world_T_base = Pose(C.ARM_BASE_POS[side] + np.array([0, 0, 0.012]), [1, 0, 0, 0])
+        self.world_T_base = Pose(C.ARM_BASE_POS[side] + np.array([0, 0, C.ARM_MOUNT_HEIGHT]), [1, 0, 0, 0])
         self.ik = ArmIK(side)
         self._lock = threading.Lock()
         self._twist = np.zeros(6)
         self._pose = Pose.identity()
         self._target = Pose.identity()
         self._q_ik = C.ARM_HOME_Q.copy()
+        self._hold = False
 
     # ------------------------------------------------------------ ArmDriver
     def send_twist(self, linear: FloatArray, angular: FloatArray) -> None:
@@ -121,6 +122,13 @@ class SimArm:
     def read_pose(self) -> Pose:
         with self._lock:
             return self._pose
+
+    def stop(self) -> None:
+        """Zero the twist and, at the next servo update, hold the joints where they are (as Kinova's
+        ``Base.Stop()`` brakes the arm): the integrated target, which may lead the arm, is dropped."""
+        with self._lock:
+            self._twist = np.zeros(6)
+            self._hold = True
 
     # ------------------------------------------------------------ simulation side
     @property
@@ -137,6 +145,7 @@ class SimArm:
         self._q_ik = q.copy()
         with self._lock:
             self._twist = np.zeros(6)
+            self._hold = False
         self._target = self.ik.fk(q)
 
     def place(self, tool: Pose, *, frame: str = "base") -> None:
@@ -160,7 +169,13 @@ class SimArm:
     def servo(self, dt: float) -> None:
         """Integrate the twist over ``dt`` s into the target pose and send IK joint targets."""
         with self._lock:
-            twist, measured = self._twist.copy(), self._pose
+            twist, measured, hold = self._twist.copy(), self._pose, self._hold
+            self._hold = False
+        if hold:  # stop(): servo the joints to where they are now, the target to the measured pose
+            self._q_ik = self.q
+            self._target = measured
+            self.data.ctrl[self._act] = self._q_ik
+            return
         pos = self._target.pos + twist[:3] * dt
         quat = quat_normalize(quat_mul(quat_from_rotvec(twist[3:] * dt), self._target.quat))
         # anti wind-up: the target never runs far ahead of the measured pose

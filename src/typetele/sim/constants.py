@@ -24,6 +24,11 @@ TABLE_HALF = np.array([0.58, 0.85, 0.025])  # m, half sizes (x, y, thickness)
 # ---------------------------------------------------------------- arms
 ARM_BASE_Y = 0.30  # m, |y| of each arm's base
 ARM_BASE_X = -0.02  # m
+ARM_MOUNT_HEIGHT = 0.012  # m, the arm's base frame above the top of its pedestal
+#: Kinova Gen3 (7 DoF) reach, m (the vendor's specification: 902 mm).
+ARM_REACH = 0.902
+#: The workspace box keeps palm targets this far above the table top, m.
+PALM_TABLE_CLEARANCE = 0.05
 #: world_T_base position of each arm (bases upright, facing +x across the table).
 ARM_BASE_POS: dict[Side, np.ndarray] = {
     "left": np.array([ARM_BASE_X, ARM_BASE_Y, TABLE_Z]),

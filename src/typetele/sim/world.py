@@ -138,7 +138,7 @@ def build_scene_spec(*, extras: Callable[[mujoco.MjSpec], None] | None = None) -
         pedestal = spec.worldbody.add_body(name=f"{side}_pedestal", pos=C.ARM_BASE_POS[side])
         pedestal.add_geom(type=mujoco.mjtGeom.mjGEOM_BOX, size=[0.09, 0.09, 0.006], pos=[0, 0, 0.006],
                           material="metal", contype=0, conaffinity=0)
-        frame = spec.worldbody.add_frame(pos=C.ARM_BASE_POS[side] + np.array([0, 0, 0.012]))
+        frame = spec.worldbody.add_frame(pos=C.ARM_BASE_POS[side] + np.array([0, 0, C.ARM_MOUNT_HEIGHT]))
         arm = _arm_spec()
         arm.site(FLANGE_SITE).attach_body(_hand_spec(side).worldbody.first_body(), "hand_", "")
         spec.attach(arm, prefix=prefix(side), frame=frame)

@@ -82,11 +82,14 @@ class EpisodeResult:
 
 @dataclass
 class DemoSummary:
+    """The demo's outcome; ``workspace`` is each arm's target box (its base frame, m) the sessions clamped into."""
+
     task: str
     plan: dict[str, Any]
     dataset: str
     episodes: list[EpisodeResult]
     retrieval_s: float
+    workspace: dict[str, dict[str, list[float]]] = field(default_factory=dict)
 
     @property
     def success_rate(self) -> float:
@@ -102,6 +105,7 @@ class DemoSummary:
             "recording_fps_min": min(fps) if fps else None,
             "dataset": self.dataset,
             "retrieval_s": round(self.retrieval_s, 2),
+            "workspace": self.workspace,
             "plan": self.plan,
         }
 
@@ -169,7 +173,9 @@ def run_demo(config: DemoConfig, *, progress: Callable[[int, float, float], None
     finally:
         writer.close()
         sim.close()
+    workspace = {side: {"lower": box.lower.tolist(), "upper": box.upper.tolist()}
+                 for side, box in (sim.rig.workspace or {}).items()}
     summary = DemoSummary(task=task.name, plan=plan.as_dict(), dataset=str(out / DATASET_NAME), episodes=results,
-                          retrieval_s=retrieval_s)
+                          retrieval_s=retrieval_s, workspace=workspace)
     (out / "summary.json").write_text(json.dumps(summary.as_dict(), indent=2) + "\n", encoding="utf-8")
     return summary

@@ -13,7 +13,9 @@ from dataclasses import dataclass
 import numpy as np
 import numpy.typing as npt
 
-from typetele.devices.robot import ArmDriver, Camera, HandDriver, Pose
+from typetele.control.safety import WorkspaceBox
+from typetele.core.drivers import ArmDriver, Camera, HandDriver
+from typetele.core.pose import Pose
 from typetele.robots.fingers import SIDES, Side
 
 FloatArray = npt.NDArray[np.float64]
@@ -33,6 +35,10 @@ class Rig:
             renders with the simulation's GL context), not on a device thread.
         advance: moves the world on by the given seconds (simulation); ``None`` for hardware.
         clock: the rig's own time, s (simulated time), or ``None`` for wall time.
+        workspace: side -> the box (that arm's base frame, m) its palm targets are clamped
+            into: the rig's configuration (a real rig measures its table and reach; the
+            simulated rig uses :func:`~typetele.sim.workspace.table_workspace`). ``None``: the
+            session falls back to the simulated table's box and says so.
     """
 
     arms: Mapping[str, ArmDriver]
@@ -43,6 +49,7 @@ class Rig:
     camera_inline: bool = False
     advance: Callable[[float], None] | None = None
     clock: Callable[[], float] | None = None
+    workspace: Mapping[str, WorkspaceBox] | None = None
 
     def world_T_palm(self, side: Side) -> Pose:
         """Measured palm pose of ``side`` in the world."""
@@ -63,6 +70,7 @@ class SimRig:
 
     def __init__(self, task: object | None = None, *, camera: bool = True, width: int = 640,
                  height: int = 480, fast_render: bool = False) -> None:
+        from typetele.sim.workspace import table_workspaces
         from typetele.sim.world import World
 
         self.task = task
@@ -83,6 +91,7 @@ class SimRig:
             camera_inline=True,
             advance=self.advance,
             clock=lambda: self.world.time,
+            workspace=table_workspaces(),
         )
 
     def reset(self, seed: int) -> None:

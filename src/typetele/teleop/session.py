@@ -12,6 +12,8 @@ and as fast as the simulation goes.
 
 from __future__ import annotations
 
+import contextlib
+import dataclasses
 import threading
 import time
 from collections import deque
@@ -25,9 +27,10 @@ import numpy.typing as npt
 from typetele.control.arm_controller import ArmControlConfig, ArmController
 from typetele.control.hand_controller import HandController
 from typetele.control.loop import precise_wait
-from typetele.control.safety import EmergencyStop
+from typetele.control.safety import EmergencyStop, WorkspaceBox
+from typetele.core.drivers import RGBDFrame
+from typetele.core.pose import Pose, PoseError
 from typetele.devices.hand_input import HandFrame, HandInput, side_index
-from typetele.devices.robot import Pose, RGBDFrame
 from typetele.devices.wrist_input import WristFrame, WristInput
 from typetele.errors import TypeteleError
 from typetele.library import TypeLibrary
@@ -44,6 +47,7 @@ from typetele.voice.grammar import CommandGrammar
 
 FloatArray = npt.NDArray[np.float64]
 SIDES = ("left", "right")
+REJECTION_REPORT_S = 1.0  # s between reports while an arm keeps rejecting targets
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -62,7 +66,9 @@ class SessionConfig:
         device_timeout_s: a device with nothing new for longer is reported stale, s.
         record_fps: recording rate on the session clock, frames/s (paper: 15).
         arm: the arm controllers' settings (their watchdog stops an arm whose wrist input
-            has gone quiet for ``arm.stale_after`` s).
+            has gone quiet for ``arm.stale_after`` s). Its ``workspace``, when set, bounds
+            every arm; else each arm takes the rig's box (:attr:`Rig.workspace`), else the
+            simulated table's (:func:`typetele.sim.workspace.table_workspace`).
         max_hand_joint_speed: rate limit of the hand targets, rad/s.
         world_T_input: where the wrist-input frame sits in the world.
         latency_history: how many hand-path timings are kept.
@@ -171,7 +177,12 @@ class Session:
         self._needs_type = {s: isinstance(m, InterpolationMapper) for s, m in self.mappers.items()}
         self.plan_runner = PlanRunner(plan, self.mappers, library)
         self.wrist_mapping = WristMapping(rig.world_T_base, config.world_T_input)
-        self.arms = {s: ArmController(rig.arms[s], config.arm, clock=clock, estop=self.estop) for s in rig.arms}
+        self.arms = {s: ArmController(rig.arms[s], self._arm_config(s), clock=clock, estop=self.estop, name=f"{s} arm")
+                     for s in rig.arms}
+        self.arm_faults: dict[str, str] = {}
+        # side -> (rejected, accepted) at the last check, and when the rejections now going on were last reported
+        self._rejections: dict[str, tuple[int, int, float | None]] = {}
+        self._guarded: dict[str, int] = {s: 0 for s in self.arms}
         self.hands = {
             s: HandController(rig.hands[s], rig.hand_limits[s], max_joint_speed=config.max_hand_joint_speed,
                               estop=self.estop)
@@ -206,6 +217,19 @@ class Session:
         self.started = False
         self.ticks = 0
 
+    def _arm_config(self, side: str) -> ArmControlConfig:
+        """The controller settings of ``side``'s arm, with its workspace box (see :class:`SessionConfig`)."""
+        if self.config.arm.workspace is not None:
+            return self.config.arm
+        box: WorkspaceBox | None = (self.rig.workspace or {}).get(side)
+        if box is None:
+            from typetele.sim.workspace import table_workspace
+
+            box = table_workspace(side)  # type: ignore[arg-type]
+            self._event("workspace", f"{side} arm: the rig configures no workspace box; using the simulated "
+                        f"table's, {box.lower.round(3).tolist()} .. {box.upper.round(3).tolist()} m (base frame)")
+        return dataclasses.replace(self.config.arm, workspace=box)
+
     # ------------------------------------------------------------------ lifecycle
     def start(self) -> None:
         """Start the inputs, the device threads and (``arm_thread``) the arm control threads."""
@@ -237,7 +261,7 @@ class Session:
                     arm.stop()
                 else:
                     arm.driver.send_twist(np.zeros(3), np.zeros(3))
-            except TypeteleError as exc:
+            except Exception as exc:  # every arm gets its stop, whatever one of them raises
                 errors.append(f"{side} arm: {exc}")
         for device in self.devices:
             if self.config.device_threads and not device.stop():
@@ -295,11 +319,14 @@ class Session:
         self._update_wrists()
         if not self.config.arm_thread:
             for arm in self.arms.values():
-                arm.tick(now)
+                if arm.fault is None:
+                    with contextlib.suppress(Exception):  # the controller has halted its arm; reported below
+                        arm.tick(now)
         self._update_hands()
         if self.recording and self._poll_recorder is not None:
             self._poll_recorder(now)  # a simulated-time recorder captures on this thread when a frame is due
         self._check_health(now)
+        self._check_arms(now)
         if self.rig.advance is not None:
             self.rig.advance(self.period)
         self.ticks += 1
@@ -337,8 +364,14 @@ class Session:
             pose = wrist_pose(sample.value, side)  # type: ignore[arg-type]
             if pose is None:
                 continue  # untracked: the watchdog stops this arm if it stays so
-            arm.set_target(self.wrist_mapping.target(side, pose), stamp=sample.received)  # type: ignore[arg-type]
-            self._arm_action[side] = self.config.world_T_input.compose(pose)
+            try:
+                target = self.wrist_mapping.target(side, pose)  # type: ignore[arg-type]
+                action = self.config.world_T_input.compose(pose)
+            except PoseError as exc:  # e.g. finite input whose transform overflows
+                arm.reject_target(str(exc))
+                continue
+            if arm.set_target(target, stamp=sample.received):
+                self._arm_action[side] = action
 
     # ------------------------------------------------------------------ commands
     def handle(self, command: Command) -> None:
@@ -355,6 +388,9 @@ class Session:
                 self.estop.engage(f"{command.source}: {command.text!r}")
                 self._event("estop", f"emergency stop ({command.source}: {command.text!r}); say 'resume' to release")
             elif command.kind == "resume":
+                if self.arm_faults:
+                    raise TypeteleError("cannot resume: " + "; ".join(self.arm_faults.values())
+                                        + " (stop and restart the session)")
                 self.estop.release()
                 self._event("resume", "emergency stop released")
             elif command.kind == "record_start":
@@ -469,8 +505,17 @@ class Session:
 
     # ------------------------------------------------------------------ health and status
     def health(self) -> list[DeviceHealth]:
+        """The input devices' health, then each arm controller's (``"<side> arm"``: ``ok``, or ``dead``
+        with the reason once its control failed or its thread ended or stalled)."""
         now = self.clock()
-        return [device.health(now) for device in self.devices]
+        return [device.health(now) for device in self.devices] + [self._arm_health(s, now) for s in self.arms]
+
+    def _arm_health(self, side: str, now: float) -> DeviceHealth:
+        arm = self.arms[side]
+        fault = self.arm_faults.get(side) or arm.fault
+        age = None if arm.last_tick_at is None else now - arm.last_tick_at
+        ticks = arm.loop.ticks if self.config.arm_thread else self.ticks
+        return DeviceHealth(f"{side} arm", "dead" if fault else "ok", ticks, age, fault)
 
     def _check_health(self, now: float) -> None:
         for device in self.devices:
@@ -483,6 +528,40 @@ class Session:
                 detail = f" ({health.error})" if health.error else ""
                 kind = "device" if health.state in ("ok", "waiting") else "device_lost"
                 self._event(kind, f"{device.name}: {previous or 'waiting'} -> {health.state}{detail}")
+
+    def _check_arms(self, now: float) -> None:
+        """Halt and report an arm whose controller failed or whose control thread ended or stalled (every
+        arm stops: the e-stop is shared); report rejected targets and non-finite twists."""
+        for side, arm in self.arms.items():
+            if side not in self.arm_faults:
+                reason = arm.check(now)
+                if reason is not None:
+                    arm.halt(reason)  # a stalled thread cannot stop its arm: this thread does
+                    self.arm_faults[side] = arm.fault or reason
+                    self._event("arm_fault", f"{side} arm halted: {self.arm_faults[side]}; emergency stop engaged, "
+                                "all arms stopped (restart the session)")
+            self._report_rejections(side, arm, now)
+            if arm.nonfinite_twists != self._guarded[side]:
+                self._guarded[side] = arm.nonfinite_twists
+                self._event("arm_guard", f"{side} arm: a non-finite twist was replaced by zero "
+                            f"({arm.nonfinite_twists} so far)")
+
+    def _report_rejections(self, side: str, arm: ArmController, now: float) -> None:
+        """One event when an arm starts rejecting targets, one a second while it goes on, one when it recovers."""
+        rejected, accepted = arm.rejected_targets, arm.accepted_targets
+        before_rejected, before_accepted, reported_at = self._rejections.get(side, (0, 0, None))
+        if rejected > before_rejected:
+            if reported_at is None:
+                reported_at = now
+                self._event("arm_input", f"{side} arm: rejected a target ({arm.last_rejection}); holding the last "
+                            "valid one")
+            elif now - reported_at >= REJECTION_REPORT_S:
+                reported_at = now
+                self._event("arm_input", f"{side} arm: {rejected} targets rejected so far ({arm.last_rejection})")
+        elif reported_at is not None and accepted > before_accepted:
+            reported_at = None
+            self._event("arm_input", f"{side} arm: valid targets again, following ({rejected} rejected in all)")
+        self._rejections[side] = (rejected, accepted, reported_at)
 
     def types(self) -> dict[str, str | None]:
         """Side -> the type id each hand's mapper uses now."""
@@ -497,6 +576,8 @@ class Session:
             "estop": self.estop.engaged,
             "recording": self.recording,
             "devices": {h.name: h.state for h in self.health()},
+            "arm_faults": dict(self.arm_faults),
+            "rejected_targets": {s: arm.rejected_targets for s, arm in self.arms.items()},
             "ticks": self.ticks,
         }
 
