@@ -6,7 +6,6 @@ simulated arm: no real arm can lose its link here.
 
 from __future__ import annotations
 
-import threading
 import time
 from types import SimpleNamespace
 
@@ -16,6 +15,7 @@ import pytest
 from typetele.bench.faults import FaultyArm, sim_session
 from typetele.control.arm_controller import ArmControlConfig
 from typetele.core.pose import Pose
+from typetele.errors import TypeteleError
 from typetele.sim.workspace import table_workspace, table_workspaces
 from typetele.teleop.rig import SimRig
 from typetele.teleop.session import SessionConfig
@@ -79,7 +79,7 @@ def test_a_dead_control_thread_stops_its_arm_at_once(sim, library):
         track = []
         session.run(duration_s=1.0, until=lambda s: track.append((time.perf_counter(), _palm(sim))) and False)
     finally:
-        with pytest.raises(Exception, match="ConnectionError"):
+        with pytest.raises(TypeteleError, match="ConnectionError"):
             session.stop()  # the thread's error surfaces again at stop
     assert not session.arms["right"].loop.running
     after = [p for t, p in track if t >= arm.fault_at]
@@ -201,6 +201,5 @@ def test_hands_hold_while_the_arms_are_halted(sim, library):
 
 
 def test_the_fault_injector_refuses_unknown_modes():
-    with pytest.raises(Exception, match="fault mode"):
+    with pytest.raises(TypeteleError, match="fault mode"):
         FaultyArm(SimpleNamespace(), mode="explode")
-    assert threading.active_count() >= 1
