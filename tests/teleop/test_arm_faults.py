@@ -203,3 +203,48 @@ def test_hands_hold_while_the_arms_are_halted(sim, library):
 def test_the_fault_injector_refuses_unknown_modes():
     with pytest.raises(TypeteleError, match="fault mode"):
         FaultyArm(SimpleNamespace(), mode="explode")
+
+
+def test_a_real_rigs_box_comes_from_its_rig_file_and_bounds_the_session(sim, library):
+    import dataclasses
+    from pathlib import Path
+
+    from typetele.devices.rig_file import load_rig
+    from typetele.teleop.hardware_rig import HardwareRig
+
+    spec = load_rig(Path(__file__).resolve().parents[2] / "examples" / "rig.toml")
+    hardware = HardwareRig(spec)  # not started: no devices here
+    assert set(hardware.workspace) == {"left", "right"}
+    assert hardware.workspace["left"] == spec.arms["left"].workspace
+    sim.rig = dataclasses.replace(sim.rig, workspace=hardware.workspace)  # the simulated arms, the rig file's box
+    session, _ = sim_session(sim, config=SessionConfig.simulated(), library=library)
+    assert session.arms["left"].config.workspace == spec.arms["left"].workspace
+    session.start()
+    session.run(max_ticks=2)
+    assert spec.arms["right"].workspace.contains(session.arms["right"].target.pos)
+    session.stop()
+
+
+def test_a_halted_controller_calls_kinova_stop_before_the_bridge_watchdog():
+    """The Kortex bridge in its ``--fake`` mode (the Kortex test double): no arm or kortex_api runs here."""
+    from typetele.control.arm_controller import ArmController
+    from typetele.devices.kinova.client import KinovaArm
+
+    kinova = KinovaArm.spawn("127.0.0.1", fake=True, watchdog_s=1.0)
+    try:
+        arm = FaultyArm(kinova)
+        controller = ArmController(arm, ArmControlConfig(rate_hz=50.0, stale_after=1.0))
+        start = kinova.read_pose()
+        controller.set_target(Pose(start.pos + np.array([0.05, 0.0, 0.0]), start.quat))
+        for _ in range(10):
+            controller.tick()
+            time.sleep(0.02)
+        assert kinova.status()["moving"]
+        arm.fail_after = arm.reads
+        with pytest.raises(ConnectionError):
+            controller.tick()
+        status = kinova.status()
+        assert not status["moving"] and status["last_stop_reason"] == "client asked", "Stop(), not the watchdog"
+        assert controller.fault and "ConnectionError" in controller.fault
+    finally:
+        kinova.close()

@@ -42,6 +42,9 @@ class HardwareRig:
         self.arms: dict[str, Any] = {}
         self.camera: Any = None
         self.rig: Rig | None = None
+        #: side -> the rig file's ``arms.<side>.workspace`` box (base frame); a side without one gets the
+        #: session's default box (the simulated table's), which the session reports.
+        self.workspace = {s: spec.arms[s].workspace for s in SIDES if spec.arms[s].workspace is not None}
 
     def start(self) -> Rig:
         from typetele.devices.kinova.client import KinovaArm
@@ -72,6 +75,7 @@ class HardwareRig:
             hand_limits={s: self.spec.hands[s].joint_limits for s in SIDES},
             world_T_base={s: self.spec.arms[s].world_T_base for s in SIDES},
             camera=self.camera,
+            workspace=dict(self.workspace) or None,
         )
         return self.rig
 
