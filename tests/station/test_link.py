@@ -76,6 +76,10 @@ def test_the_remote_rig_mirrors_the_station_rig(station: RobotStation, sim: Real
                                                        local.arms[s].read_pose().pos, atol=1e-4))
             np.testing.assert_allclose(rig.hands[side].read_joints(), local.hands[side].read_joints(), atol=1e-3)
         assert rig.camera is None and rig.advance is None
+        assert local.workspace and set(rig.workspace or {}) == set(local.workspace)
+        for side, box in local.workspace.items():  # the station's boxes bound the operator's controllers too
+            np.testing.assert_allclose(rig.workspace[side].lower, box.lower)  # type: ignore[index]
+            np.testing.assert_allclose(rig.workspace[side].upper, box.upper)  # type: ignore[index]
 
 
 def test_twists_move_the_arm_and_each_command_is_acknowledged(station: RobotStation, sim: RealtimeSim) -> None:

@@ -42,9 +42,9 @@ base_in_world = {{ pos = [0.0, -0.3, 0.0], quat = [0.0, 0.0, 0.0, 1.0] }}
 """)
         served = open_station_robot(str(path), fake_arms=True, camera=False)
         try:
-            assert served.name == "rig bench" and set(served.workspace) == {"left"}
+            assert served.name == "rig bench" and set(served.rig.workspace or {}) == {"left"}
             with RobotStation(served.rig, parse_endpoint("tcp://127.0.0.1:0"),
-                              config=StationConfig(watchdog_s=0.2, workspace=served.workspace)) as station:
+                              config=StationConfig(watchdog_s=0.2)) as station:
                 raw = raw_client(station.url)
                 raw.send("hello", {"client": "operator", "version": 1})
                 welcome = raw.replies(2.0, count=1)[0]

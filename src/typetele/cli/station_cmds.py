@@ -93,7 +93,7 @@ def robot_station(
     station = None
     try:
         config = StationConfig(watchdog_s=watchdog, state_hz=state_hz, camera_hz=camera_hz,
-                               workspace=served.workspace, name=served.name, record_fps=record_fps)
+                               name=served.name, record_fps=record_fps)
         station = RobotStation(served.rig, endpoint, token=token, config=config, record_dir=record).start()
         typer.echo(f"robot station: serving the {served.name} on {station.url} (streams on port "
                    f"{station.stream_port}), watchdog {watchdog * 1e3:.0f} ms, "

@@ -22,7 +22,6 @@ Protocols as the simulated and real drivers, so a
 from __future__ import annotations
 
 import contextlib
-import dataclasses
 import os
 import threading
 import time
@@ -241,11 +240,7 @@ class RemoteRobot:
         if camera is not None:
             width, height, fx, fy, cx, cy = camera
             self._intrinsics = CameraIntrinsics(int(width), int(height), float(fx), float(fy), float(cx), float(cy))
-        extra: dict[str, Any] = {}
-        boxes = self._workspace(f.get("workspace", {}))
-        if boxes and "workspace" in {x.name for x in dataclasses.fields(Rig)}:
-            extra["workspace"] = boxes  # the station's boxes, for the operator's arm controllers too
-        self.workspace = boxes
+        self.workspace = self._workspace(f.get("workspace", {}))  # the station's boxes bound the operator's too
         self.rig = Rig(
             arms={s: RemoteArm(self, i, s) for i, s in enumerate(sides)},
             hands={s: RemoteHand(self, i, s, names[s]) for i, s in enumerate(self.hand_sides)},
@@ -253,7 +248,7 @@ class RemoteRobot:
             world_T_base={s: Pose(a["base_pos"][i], a["base_quat"][i]) for i, s in enumerate(sides)},
             camera=RemoteCamera(self, self._intrinsics) if self.config.camera and self._intrinsics else None,
             camera_inline=False,
-            **extra,
+            workspace=self.workspace or None,
         )
 
     def _workspace(self, described: dict[str, Any]) -> dict[str, Any]:

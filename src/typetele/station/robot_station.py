@@ -71,7 +71,7 @@ class StationConfig:
         watch_hz: how often the watchdog looks, Hz.
         guard: each arm's twist bounds.
         workspace: side -> the palm's box in that arm's base frame (m), enforced on twists
-            (default: the rig's own boxes, where it has them).
+            (default: the rig's own boxes, :attr:`~typetele.teleop.rig.Rig.workspace`).
         name: what the station calls itself in its welcome.
         record_fps: recording rate beside the robot (with ``record_dir``), frames/s.
     """
@@ -126,7 +126,7 @@ class RobotStation:
         self.clock = clock
         self.sides = tuple(s for s in SIDES if s in rig.arms)
         self.hand_sides = tuple(s for s in SIDES if s in rig.hands)
-        self.workspace = dict(self.config.workspace or getattr(rig, "workspace", None) or {})
+        self.workspace = dict(self.config.workspace or rig.workspace or {})
         self.guards = {s: TwistGuard(self.config.guard, self.workspace.get(s)) for s in self.sides}
         self.drops = DropCounter()
         self.refused: Counter[str] = Counter()

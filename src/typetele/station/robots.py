@@ -3,21 +3,19 @@
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 
-from typetele.control.safety import WorkspaceBox
 from typetele.teleop.rig import Rig
 
 
 @dataclass
 class StationRobot:
-    """A started rig, what to call it, its arms' workspace boxes, and how to stop it."""
+    """A started rig (its ``workspace`` boxes are the station's too), what to call it, and how to stop it."""
 
     rig: Rig
     name: str
     close: Callable[[], None]
-    workspace: dict[str, WorkspaceBox] = field(default_factory=dict)
 
 
 def open_station_robot(robot: str, *, task: str | None = None, seed: int = 0, camera: bool = True,
@@ -39,5 +37,4 @@ def open_station_robot(robot: str, *, task: str | None = None, seed: int = 0, ca
     spec = load_rig(Path(robot))
     hardware = HardwareRig(spec, fake_arms=fake_arms, camera=camera)
     rig = hardware.start()
-    boxes = {s: a.workspace for s, a in spec.arms.items() if a.workspace is not None}
-    return StationRobot(rig, f"rig {spec.name}", hardware.stop, boxes)
+    return StationRobot(rig, f"rig {spec.name}", hardware.stop)
