@@ -14,7 +14,8 @@ import numpy as np
 import pytest
 
 from typetele.control.arm_controller import ArmController
-from typetele.devices.robot import Pose
+from typetele.devices.robot import HandDriver, Pose, StoppableArmDriver
+from typetele.errors import TypeteleError
 from typetele.station.errors import EndpointError, LinkAuthError, LinkError
 from typetele.station.realtime_sim import RealtimeSim
 from typetele.station.remote_robot import LinkConfig, RemoteRobot, connect_robot
@@ -67,6 +68,8 @@ def test_the_remote_rig_mirrors_the_station_rig(station: RobotStation, sim: Real
     with connect_robot(station.url) as robot:
         rig, local = robot.rig, sim.rig
         assert isinstance(rig, Rig) and local is not None
+        assert all(isinstance(a, StoppableArmDriver) for a in rig.arms.values())
+        assert all(isinstance(h, HandDriver) for h in rig.hands.values())
         assert set(rig.arms) == set(local.arms) == {"left", "right"}
         for side in ("left", "right"):
             assert rig.hands[side].joint_names == local.hands[side].joint_names
@@ -237,6 +240,26 @@ def test_a_station_that_goes_away_makes_reads_fail(sim: RealtimeSim) -> None:
         station.close()
         with pytest.raises(LinkError, match="no robot state"):
             wait_for(lambda: robot.rig.arms["left"].read_pose() is None, timeout=1.0)  # type: ignore[union-attr]
+    finally:
+        robot.close()
+        station.close()
+
+
+def test_the_operators_arm_controller_halts_when_the_station_goes_away(sim: RealtimeSim) -> None:
+    assert sim.rig is not None
+    station = RobotStation(sim.rig, LOOPBACK).start()
+    robot = connect_robot(station.url, config=LinkConfig(stale_s=0.2))
+    try:
+        arm = robot.rig.arms["left"]  # type: ignore[union-attr]
+        controller = ArmController(arm)
+        controller.set_target(arm.read_pose())
+        controller.start()
+        station.close()
+        assert wait_for(lambda: controller.fault is not None, timeout=3.0)
+        assert "no robot state from the robot station" in (controller.fault or "")
+        assert controller.estop.engaged
+        with pytest.raises(TypeteleError, match="control thread failed"):
+            controller.stop()
     finally:
         robot.close()
         station.close()

@@ -149,6 +149,7 @@ class RemoteRobot:
         try:
             self._dealer = self._socket(zmq.DEALER)
             self._dealer.immediate = True  # never queue commands for a link that is not up
+            self._dealer.routing_id = b"operator-" + os.urandom(12)  # the same after a reconnection
             self._dealer.sndhwm = 1000
             self._dealer.maxmsgsize = COMMAND_LIMITS.max_frame_bytes + 1024
             welcome = self._handshake()
@@ -370,11 +371,16 @@ class RemoteRobot:
                         self._flush()
                     next_beat = now + heartbeat
                     self._expire(now)
-                if self._dealer in events:
-                    self._receive_replies()
-                for topic, sub in self._subs.items():
-                    if sub in events:
-                        self._receive_stream(topic, sub)
+                try:
+                    if self._dealer in events:
+                        self._receive_replies()
+                    for topic, sub in self._subs.items():
+                        if sub in events:
+                            self._receive_stream(topic, sub)
+                except zmq.ZMQError:
+                    raise
+                except Exception as exc:  # one bad message must not end the link (and its heartbeats)
+                    self.drops.count("schema", f"{type(exc).__name__}: {exc}")
         except zmq.ZMQError as exc:
             if not self._stop.is_set():
                 self.refusal = f"the operator's link thread failed: {exc}"

@@ -187,6 +187,7 @@ class RobotStation:
                 sock.linger = 0
                 sock.ipv6 = self.endpoint.ipv6
             self._router.maxmsgsize = COMMAND_LIMITS.max_frame_bytes + 1024
+            self._router.router_handover = True  # an operator whose connection dropped comes back as itself
             self._router.rcvhwm = 10000
             self._pub.sndhwm = 16
             server_sockets([self._router, self._pub], self.token)
@@ -309,7 +310,11 @@ class RobotStation:
                             parts = self._router.recv_multipart(zmq.NOBLOCK)
                         except zmq.Again:
                             break
-                        self._receive(parts, self.clock())
+                        try:
+                            self._receive(parts, self.clock())
+                        except Exception as exc:  # a bug on one message must not end the link
+                            self.driver_errors.append(f"link: {type(exc).__name__}: {exc}")
+                            log.exception("the robot station failed on a command")
                 with self._outbox_lock:
                     outbox, self._outbox = self._outbox, {}
                 for topic, frame in outbox.items():

@@ -148,8 +148,15 @@ def encode(kind: str, seq: int, t: float, fields: Mapping[str, Any] | None = Non
     import msgpack
 
     header = msgpack.packb({"kind": kind, "seq": int(seq), "t": float(t), "fields": dict(fields or {}),
-                            "arrays": described}, use_bin_type=True)
+                            "arrays": described}, use_bin_type=True, default=_plain)
     return b"".join([PROLOGUE.pack(MAGIC, VERSION, spec.topic, len(header)), header, *buffers])
+
+
+def _plain(value: Any) -> Any:
+    """numpy scalars and small arrays in fields become plain numbers and lists."""
+    if isinstance(value, (np.generic, np.ndarray)):
+        return value.tolist()
+    raise TypeError(f"cannot put a {type(value).__name__} in a message field")
 
 
 def topic_prefix(topic: bytes) -> bytes:
