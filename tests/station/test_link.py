@@ -295,6 +295,12 @@ def test_a_token_to_a_station_without_one_is_a_clear_error(station: RobotStation
         connect_robot(station.url, token="some-token-123", config=LinkConfig(connect_timeout_s=2.0))
 
 
+def test_a_port_in_use_is_a_clear_error(station: RobotStation, sim: RealtimeSim) -> None:
+    assert sim.rig is not None
+    with pytest.raises(EndpointError, match=f"cannot listen on tcp://127.0.0.1:{station.router_port}"):
+        RobotStation(sim.rig, parse_endpoint(station.url)).start()
+
+
 @pytest.mark.parametrize("url", ["tcp://0.0.0.0:0", "tcp://*:0"])
 def test_listening_beyond_loopback_needs_a_token(sim: RealtimeSim, url: str) -> None:
     assert sim.rig is not None

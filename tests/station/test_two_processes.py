@@ -7,6 +7,7 @@ its watchdog time, measured on the arm's own motion as the station streams it.
 
 from __future__ import annotations
 
+import os
 import subprocess
 import sys
 
@@ -52,11 +53,17 @@ def test_a_wrong_token_is_refused_by_another_process() -> None:
     assert stats["auth_refused"] >= 1  # the wrong token (a client with none fails the handshake before ZAP)
 
 
-@pytest.mark.parametrize("bind", ["tcp://0.0.0.0:5555", "tcp://*:5555"])
-def test_the_command_line_refuses_to_listen_beyond_loopback_without_a_token(bind: str) -> None:
-    done = subprocess.run([sys.executable, "-m", "typetele.cli.main", "robot-station", "--bind", bind],
-                          capture_output=True, text=True, timeout=120,
-                          env={k: v for k, v in __import__("os").environ.items() if k != "TYPETELE_LINK_TOKEN"})
+@pytest.mark.parametrize(("args", "message"), [
+    (["--bind", "tcp://0.0.0.0:5555"], "error: refusing to bind tcp://0.0.0.0:5555 without authentication"),
+    (["--bind", "tcp://*:5555"], "error: refusing to bind tcp://*:5555 without authentication"),
+    (["--bind", "tcp://10.0.0.5:5555", "--token", "short"], "error: a link token must be at least 8"),
+    (["--bind", "127.0.0.1:5555"], "error: --bind '127.0.0.1:5555' must look like tcp://HOST:PORT"),
+    (["--record", "out", "--no-camera"], "error: --record needs the camera"),
+    (["--robot", "no-such-rig.toml"], "is neither 'sim' nor a rig file"),
+])
+def test_the_command_line_refuses_bad_arguments_in_one_line(args: list[str], message: str) -> None:
+    env = {k: v for k, v in os.environ.items() if k != "TYPETELE_LINK_TOKEN"}
+    done = subprocess.run([sys.executable, "-m", "typetele.cli.main", "robot-station", *args],
+                          capture_output=True, text=True, timeout=120, env=env)
     assert done.returncode == 2
-    assert done.stderr.strip().startswith("error: refusing to bind") and "--token" in done.stderr
-    assert len(done.stderr.strip().splitlines()) == 1
+    assert message in done.stderr and len(done.stderr.strip().splitlines()) == 1, done.stderr

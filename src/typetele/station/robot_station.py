@@ -195,6 +195,7 @@ class RobotStation:
             self.stream_port = self._bind(self._pub, self.router_port + 1 if self.endpoint.port else 0)
         except BaseException:
             self._close_sockets()
+            self._close_recorder("the robot station did not start")
             raise
         self._stop.clear()
         for name, target in (("station-link", self._link_loop), ("station-watchdog", self._watch_loop),
