@@ -131,7 +131,9 @@ def test_an_episode_open_when_the_operator_vanishes_is_committed(tmp_path: Path,
                 raw.send("annotate", {"types": [None, "tip_pinch"]}, {"action": np.zeros(44, np.float32)})
                 time.sleep(0.05)
             replies = raw.replies(1.0, count=12)
-            assert [r["kind"] for r in replies[:2]] == ["welcome", "report"] and replies[1]["stats"]["recording"]
+            reports = [r for r in replies if r["kind"] == "report"]  # answered off the link thread: any order
+            assert replies[0]["kind"] == "welcome" and len(reports) == 1 and reports[0]["stats"]["recording"]
+            assert all(r["ok"] for r in replies if r["kind"] == "ack")
             deadline = time.monotonic() + 5.0
             while station.stats()["recording"]["recording"] and time.monotonic() < deadline:
                 time.sleep(0.05)

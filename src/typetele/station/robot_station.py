@@ -17,15 +17,19 @@ hello as such, may read the streams meanwhile):
   the station's camera and state with the operator's actions and types; an episode
   open when the operator goes away is committed.
 
-Threads: *link* (both sockets; never blocks on a peer), *watchdog*, *state*
-(samples the drivers) and *camera*. Driver calls are serialised by one lock.
+Threads: *link* (both sockets; never blocks on a peer or on a file), *watchdog*,
+*state* (samples the drivers), *camera* and *jobs* (episode commands and commits,
+which write the dataset). Driver calls are serialised by one lock.
 """
 
 from __future__ import annotations
 
 import contextlib
+import functools
+import itertools
 import logging
 import os
+import queue
 import threading
 import time
 from collections import Counter, deque
@@ -79,7 +83,7 @@ class StationConfig:
     watchdog_s: float = 0.2
     state_hz: float = 100.0
     camera_hz: float = 15.0
-    watch_hz: float = 500.0
+    watch_hz: float = 200.0
     guard: GuardConfig = field(default_factory=GuardConfig)
     workspace: dict[str, WorkspaceBox] = field(default_factory=dict)
     name: str = "typetele robot station"
@@ -148,6 +152,7 @@ class RobotStation:
         self._outbox_lock = threading.Lock()
         self._stop = threading.Event()
         self._threads: list[threading.Thread] = []
+        self._link_thread: threading.Thread | None = None
         self._auth: TokenAuthenticator | None = None
         self._context: Any = None
         self._router: Any = None
@@ -159,7 +164,9 @@ class RobotStation:
         self.recorder: StationRecorder | None = None
         self._frame: RGBDFrame | None = None
         self._record_state: np.ndarray | None = None
-        self._reply_seq = 0
+        self._reply_seq = itertools.count(1)
+        self._replies: deque[tuple[bytes, bytes]] = deque()  # answers from other threads, sent by the link thread
+        self._jobs: queue.SimpleQueue[Callable[[], None]] = queue.SimpleQueue()
         self._seq = Counter[str]()
         self.started = False
 
@@ -199,10 +206,13 @@ class RobotStation:
             raise
         self._stop.clear()
         for name, target in (("station-link", self._link_loop), ("station-watchdog", self._watch_loop),
-                             ("station-state", self._state_loop), ("station-camera", self._camera_loop)):
+                             ("station-state", self._state_loop), ("station-camera", self._camera_loop),
+                             ("station-jobs", self._job_loop)):
             if name == "station-camera" and self.rig.camera is None:
                 continue
             thread = threading.Thread(target=target, name=name, daemon=True)
+            if name == "station-link":
+                self._link_thread = thread
             thread.start()
             self._threads.append(thread)
         self.started = True
@@ -316,6 +326,8 @@ class RobotStation:
                         except Exception as exc:  # a bug on one message must not end the link
                             self.driver_errors.append(f"link: {type(exc).__name__}: {exc}")
                             log.exception("the robot station failed on a command")
+                while self._replies:
+                    self._send_reply(*self._replies.popleft())
                 with self._outbox_lock:
                     outbox, self._outbox = self._outbox, {}
                 for topic, frame in outbox.items():
@@ -366,12 +378,12 @@ class RobotStation:
         if driver.lost:
             driver.lost = False
             log.info("the operator %s is back", driver.client)
+        if message.kind == "record":  # committing an episode writes the dataset: never on the link thread
+            self._jobs.put(functools.partial(self._record_job, identity, message))
+            return
         error = None
         try:
-            report = self._handle(identity, message, rx)
-            if report is not None:  # a request: its report is the answer
-                self._reply(identity, "report", {"ack": message.seq, "stats": report})
-                return
+            self._handle(identity, message, rx)
         except TypeteleError as exc:
             error = str(exc)
         except Exception as exc:  # a driver failing: stop the arms, keep the link
@@ -421,26 +433,56 @@ class RobotStation:
 
     def _reply(self, identity: bytes, kind: str, fields: dict[str, Any],
                arrays: dict[str, np.ndarray] | None = None) -> None:
+        """Answer ``identity`` (from the link thread at once; from another thread through the link thread)."""
+        frame = encode(kind, next(self._reply_seq), self.clock(),
+                       {k: v for k, v in fields.items() if v is not None}, arrays)
+        if threading.current_thread() is self._link_thread:
+            self._send_reply(identity, frame)
+        else:
+            self._replies.append((identity, frame))
+            self._wake()
+
+    def _send_reply(self, identity: bytes, frame: bytes) -> None:
         import zmq
 
-        self._reply_seq += 1
-        frame = encode(kind, self._reply_seq, self.clock(), {k: v for k, v in fields.items() if v is not None},
-                       arrays)
         try:
             self._router.send_multipart([identity, frame], zmq.NOBLOCK)
         except zmq.ZMQError:  # the peer went away (or its queue is full): nothing to tell it
             self.published["reply_dropped"] += 1
 
-    def _handle(self, identity: bytes, message: Message, rx: float) -> dict[str, Any] | None:
-        """Carry out one command of the driving operator; a report for a request (``record``), else ``None``."""
-        kind, fields, arrays = message.kind, message.fields, message.arrays
-        if kind in ("record", "annotate"):
+    def _record_job(self, identity: bytes, message: Message) -> None:
+        """``record`` on the jobs thread; the report (or the refusal) goes back through the link thread."""
+        try:
             if self.recorder is None:
                 raise TypeteleError("this robot station does not record: start it with --record DIR")
-            if kind == "annotate":
-                self.recorder.annotate(arrays["action"], fields["types"])
-                return None
-            return self.recorder.command(fields["action"])
+            report = self.recorder.command(message.fields["action"])
+        except Exception as exc:
+            self._reply(identity, "ack", {"ack": message.seq, "echo_t": message.t, "rx": self.clock(), "ok": False,
+                                          "error": str(exc) if isinstance(exc, TypeteleError)
+                                          else f"{type(exc).__name__}: {exc}"})
+            return
+        self._reply(identity, "report", {"ack": message.seq, "stats": report})
+
+    def _job_loop(self) -> None:
+        """Slow work off the link and watchdog threads: episode commands and commits."""
+        while not self._stop.is_set() or not self._jobs.empty():
+            try:
+                job = self._jobs.get(timeout=0.1)
+            except queue.Empty:
+                continue
+            try:
+                job()
+            except Exception as exc:  # reported; the next job still runs
+                self.driver_errors.append(f"jobs: {type(exc).__name__}: {exc}")
+                log.exception("a robot station job failed")
+
+    def _handle(self, identity: bytes, message: Message, rx: float) -> None:
+        """Carry out one command of the driving operator (``record`` goes to :meth:`_record_job`)."""
+        kind, fields, arrays = message.kind, message.fields, message.arrays
+        if kind == "annotate":
+            if self.recorder is None:
+                raise TypeteleError("this robot station does not record: start it with --record DIR")
+            self.recorder.annotate(arrays["action"], fields["types"])
         if kind == "twist":
             side = self._side(fields["side"], self.sides, "arm")
             with self._drive_lock:
@@ -474,7 +516,7 @@ class RobotStation:
             with self._drive_lock:
                 self._stop_arms("the operator left")
                 self._driver = None
-            self._end_episode("the operator left")
+            self._jobs.put(functools.partial(self._end_episode, "the operator left"))
 
     @staticmethod
     def _side(side: str, valid: tuple[str, ...], what: str) -> str:
@@ -532,7 +574,7 @@ class RobotStation:
                     self._stop_arm(side, f"no twist for the {side} arm for {timeout * 1e3:.0f} ms")
                     self.arm_timeouts += 1
         if lost:
-            self._end_episode("link lost")
+            self._jobs.put(functools.partial(self._end_episode, "link lost"))
 
     # ------------------------------------------------------------------ streams
     def _next_seq(self, topic: str) -> int:
