@@ -63,7 +63,12 @@ base_in_world = {{ pos = [0.0, -0.3, 0.0], quat = [0.0, 0.0, 0.0, 1.0] }}
                     time.sleep(0.01)
                 status = {s: a.status() for s, a in served.rig.arms.items()}
                 moved = arm.read_pose().pos - start
-                joints = served.rig.hands["right"].read_joints()
+                hand = served.rig.hands["right"]
+                deadline = time.monotonic() + 3.0  # the bus thread takes the last target to the motors
+                while abs(hand.read_joints()[2] - 0.4) > 0.05 and time.monotonic() < deadline:
+                    time.sleep(0.02)
+                time.sleep(0.3)
+                joints = hand.read_joints()
                 assert station.stats()["commands"]["hand"] == 1
         finally:
             served.close()

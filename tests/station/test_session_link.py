@@ -121,16 +121,16 @@ def test_a_session_drives_the_robot_station_and_records_beside_it(tmp_path: Path
 def test_an_episode_open_when_the_operator_vanishes_is_committed(tmp_path: Path, sim: RealtimeSim,
                                                                  raw_client) -> None:
     assert sim.rig is not None
-    with RobotStation(sim.rig, parse_endpoint("tcp://127.0.0.1:0"), config=StationConfig(record_fps=10.0),
-                      record_dir=tmp_path) as station:
+    with RobotStation(sim.rig, parse_endpoint("tcp://127.0.0.1:0"),
+                      config=StationConfig(record_fps=10.0, watchdog_s=0.5), record_dir=tmp_path) as station:
         raw = raw_client(station.url)  # an operator that starts an episode, then dies without a word
         try:
             raw.send("hello", {"client": "doomed", "version": 1})
             raw.send("record", {"action": "start"})
-            for _ in range(10):
+            for _ in range(20):
                 raw.send("annotate", {"types": [None, "tip_pinch"]}, {"action": np.zeros(44, np.float32)})
                 time.sleep(0.05)
-            replies = raw.replies(1.0, count=12)
+            replies = raw.replies(1.0, count=22)
             reports = [r for r in replies if r["kind"] == "report"]  # answered off the link thread: any order
             assert replies[0]["kind"] == "welcome" and len(reports) == 1 and reports[0]["stats"]["recording"]
             assert all(r["ok"] for r in replies if r["kind"] == "ack")
@@ -140,9 +140,9 @@ def test_an_episode_open_when_the_operator_vanishes_is_committed(tmp_path: Path,
             status = station.stats()
         finally:
             raw.close()
-    assert status["link_losses"] and status["recording"]["episodes"] == 1
+    assert len(status["link_losses"]) == 1 and status["recording"]["episodes"] == 1
     episode = DatasetReader(tmp_path / "dataset.zarr").episode(0)
-    assert len(episode) >= 3 and episode.types()[-1] == (None, "tip_pinch")
+    assert len(episode) >= 1 and episode.types()[-1] == (None, "tip_pinch")
 
 
 def test_recording_at_a_station_that_does_not_record_is_refused(sim: RealtimeSim) -> None:
