@@ -285,3 +285,100 @@ def adjust(
     parse_type(data, str(path))  # the same validation as any user file
     path.write_text(json.dumps(data, indent=2) + "\n", encoding="utf-8")
     typer.echo(f"wrote {path}; use it with --user-dir {out} or TYPETELE_LIBRARY={out}")
+
+
+def _transfer_hands(value: str) -> list[str]:
+    """Hands named by ``--to``: a hand (``allegro_right``), a family (``allegro``) or ``all``."""
+    from typetele.errors import UnknownNameError
+    from typetele.library.transfer import TRANSFER_HANDS
+
+    if value == "all":
+        return list(TRANSFER_HANDS)
+    if value in TRANSFER_HANDS:
+        return [value]
+    family = [h for h in TRANSFER_HANDS if h.rsplit("_", 1)[0] == value]
+    if not family:
+        families = sorted({h.rsplit("_", 1)[0] for h in TRANSFER_HANDS})
+        raise UnknownNameError("hand to transfer to (a hand, a family or all)", value, [*TRANSFER_HANDS, *families])
+    return family
+
+
+@app.command("transfer")
+@wrap_errors
+def transfer(
+    to: list[str] = typer.Option(..., "--to", help="Hand (allegro_right), family (allegro) or all; repeatable."),
+    type_ids: list[str] = typer.Argument(None, help="Type ids (default: every type with LEAP postures)."),
+    directory: Path | None = typer.Option(
+        None, "--dir", callback=folder_path, help="Folder of type files to rewrite (default: the built-in library)."
+    ),
+    json_output: bool = typer.Option(False, "--json", help="Print one JSON report instead of a table."),
+) -> None:
+    """Derive each type's postures for another hand from its LEAP design and write them into the type files.
+
+    LEAP fingertip targets are mapped through both hands' knuckle frames and finger lengths, solved
+    on the target hand (mimic joints follow their leaders), then checked for self-collision along the
+    stretch-to-contract path. Roles that still self-collide are reported and not written (exit code 2).
+    """
+    import json
+
+    from typetele.library.library import BUILTIN_DIR, load_type_directory
+    from typetele.library.schema import parse_type
+    from typetele.library.transfer import HandTransfer, transfer_type, write_postures
+
+    folder = directory or BUILTIN_DIR
+    hands = [h for value in to for h in _transfer_hands(value)]
+    kinds = {k.id: k for k in load_type_directory(folder)}
+    from typetele.library import TypeLibrary
+
+    library = TypeLibrary(kinds.values())
+    chosen = type_ids or [k for k in kinds if any(r.postures.get("leap_right") for r in kinds[k].roles.values())]
+    for type_id in chosen:
+        library.get(type_id)  # unknown id -> clear error
+    rows: list[dict] = []
+    failed = 0
+    for hand_name in hands:
+        transfer_to = HandTransfer(hand_name)
+        for type_id in chosen:
+            kind = library.get(type_id)
+            results = transfer_type(kind, transfer_to, library.vectors)
+            clean = [r for r in results if not r.self_collisions]
+            failed += len(results) - len(clean)
+            path = Path(kind.source)
+            data = json.loads(path.read_text(encoding="utf-8"))
+            data = write_postures(data, clean, transfer_to.target)
+            parse_type(data, str(path))  # the same validation as any type file
+            path.write_text(json.dumps(data, indent=2) + "\n", encoding="utf-8")
+            for r in results:
+                rows.append(
+                    {
+                        "type": r.type_id,
+                        "role": r.role,
+                        "hand": r.hand,
+                        "written": not r.self_collisions,
+                        "stretch_residual_mm": round(max(r.stretch.residuals.values()) * 1000, 2),
+                        "contract_residual_mm": round(max(r.contract.residuals.values()) * 1000, 2),
+                        "contract_design_offset_mm": round(max(r.contract.design_offsets.values()) * 1000, 2),
+                        "self_collisions": r.self_collisions,
+                        "not_touching": {str(k): v for k, v in r.not_touching.items() if v},
+                    }
+                )
+    if json_output:
+        print_json({"hands": hands, "roles": rows, "self_colliding": failed})
+    else:
+        from rich.table import Table
+
+        table = Table(title=f"transfer to {', '.join(hands)}")
+        for column in ("hand", "type/role", "residual stretch/contract mm", "self-collision", "not touching"):
+            table.add_column(column)
+        for row in rows:
+            table.add_row(
+                row["hand"],
+                f"{row['type']}/{row['role']}",
+                f"{row['stretch_residual_mm']:.1f} / {row['contract_residual_mm']:.1f}",
+                "; ".join(row["self_collisions"][:1]) or "none",
+                ", ".join(f"{k}: {v}" for k, v in row["not_touching"].items()) or "-",
+            )
+        console.print(table)
+    if failed:
+        print_error(f"{failed} role(s) still self-collide and were not written")
+        raise typer.Exit(code=2)
