@@ -25,6 +25,7 @@ def demo(
     backend: str = typer.Option("offline", "--backend", help="Retrieval backend: offline or openai."),
     video: bool = typer.Option(True, "--video/--no-video", help="Write an mp4 per episode."),
     json_output: bool = typer.Option(True, "--json/--no-json", help="End with one JSON line of the summary."),
+    hand: str = typer.Option("leap", "--hand", help="Robot hand family on both arms: leap, allegro or shadow."),
 ) -> None:
     """Retrieve the task's plan, teleoperate it with a scripted operator (headless), record and summarise."""
     with user_errors():
@@ -35,7 +36,7 @@ def demo(
         from typetele.teleop.demo import DemoConfig, run_demo
 
         config = DemoConfig(task=task, episodes=episodes, out=out, seed=seed, fps=fps, width=width, height=height,
-                            max_seconds=max_seconds, backend=backend, video=video)
+                            max_seconds=max_seconds, backend=backend, video=video, hand=hand)
         columns = (TextColumn("{task.description}"), BarColumn(), TextColumn("{task.completed:.1f}/{task.total:.1f} s"),
                    TimeElapsedColumn())
         with Progress(*columns, console=err_console, transient=True) as bar:

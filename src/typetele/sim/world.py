@@ -79,9 +79,56 @@ def _match_options(spec: mujoco.MjSpec) -> None:
     spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
 
 
-def _hand_spec(side: Side) -> mujoco.MjSpec:
-    """The LEAP hand for ``side`` with the sim's gains, friction, gravity compensation and wrist site."""
-    hand = build_hand_spec(f"leap_{side}")
+def _servo_every_joint(hand: mujoco.MjSpec, name: str) -> None:
+    """Replace a hand's own actuators with one position servo ``<joint>_act`` per joint.
+
+    A joint that follows another by an equality (a mimic joint) gets none: it follows. A joint
+    outside the fingers (a wrist) is servoed too, and the postures hold it at 0.
+    """
+    from typetele.library.transfer import joint_coupling
+    from typetele.robots.hands import load_hand
+
+    model = load_hand(name)
+    for actuator in list(hand.actuators):
+        hand.delete(actuator)
+    followers = joint_coupling(model).followers
+    for j, joint in enumerate(model.joint_names):
+        if j in followers:
+            continue
+        low, high = model.joint_limits[j]
+        hand.add_actuator(name=f"{joint}_act", target=joint, trntype=mujoco.mjtTrn.mjTRN_JOINT,
+                          ctrlrange=[low, high], ctrllimited=mujoco.mjtLimited.mjLIMITED_TRUE,
+                          gaintype=mujoco.mjtGain.mjGAIN_FIXED, biastype=mujoco.mjtBias.mjBIAS_AFFINE)
+
+
+def _palm_alignment(name: str) -> tuple[np.ndarray, np.ndarray]:
+    """Pose (pos, wxyz) of hand ``name``'s palm frame in the LEAP palm frame of its side.
+
+    Chosen so that both hands' knuckle frames coincide (see :mod:`typetele.library.transfer`):
+    the other hand's fingers occupy the LEAP's place on the flange, and the wrist site stays
+    where the LEAP's palm frame is.
+    """
+    from typetele.library.transfer import knuckle_frame
+    from typetele.robots.hands import hand_spec, load_hand
+
+    side = hand_spec(name).side
+    leap, other = knuckle_frame(load_hand(f"leap_{side}")), knuckle_frame(load_hand(name))
+    rotation = leap.rotation @ other.rotation.T
+    pos = leap.origin - rotation @ other.origin
+    quat = np.zeros(4)
+    mujoco.mju_mat2Quat(quat, rotation.reshape(9))
+    return pos, quat
+
+
+def _hand_spec(side: Side, family: str = "leap") -> mujoco.MjSpec:
+    """The ``family`` hand for ``side`` with the sim's gains, friction, gravity compensation and wrist site."""
+    from typetele.robots.hands import hand_spec
+
+    name = f"{family}_{side}"
+    spec_info = hand_spec(name)
+    hand = build_hand_spec(name)
+    if family != "leap":
+        _servo_every_joint(hand, name)
     for actuator in hand.actuators:
         actuator.gainprm[0] = C.HAND_KP
         actuator.biasprm[1] = -C.HAND_KP
@@ -97,6 +144,8 @@ def _hand_spec(side: Side) -> mujoco.MjSpec:
     for body in hand.bodies[1:]:
         body.gravcomp = 1.0
     _match_options(hand)
+    if family != "leap":
+        return _mount_other_hand(hand, spec_info.palm_body, name, side)
     palm = hand.body("palm")
     palm.add_site(name=WRIST_SITE, size=[0.006, 0, 0], rgba=[0.1, 0.6, 1.0, 1.0], group=4)
     palm.pos = C.HAND_MOUNT_POS[side]
@@ -105,6 +154,28 @@ def _hand_spec(side: Side) -> mujoco.MjSpec:
     palm.add_geom(name="adapter", type=mujoco.mjtGeom.mjGEOM_CYLINDER, size=[0.036, 0.006],
                   pos=[-0.045, -0.035 if side == "right" else 0.035, 0.018], rgba=[0.15, 0.15, 0.16, 1],
                   contype=0, conaffinity=0, density=0)
+    return hand
+
+
+def _mount_other_hand(hand: mujoco.MjSpec, palm_body: str, name: str, side: Side) -> mujoco.MjSpec:
+    """Place a non-LEAP hand on the flange where the LEAP's knuckles would be; wrist site at the LEAP palm frame."""
+    if palm_body == "world" or len(hand.worldbody.bodies) != 1:
+        from typetele.errors import ModelFileError
+
+        raise ModelFileError(f"{name}: the simulator needs a hand with one root body (its palm or forearm)")
+    align_pos, align_quat = _palm_alignment(name)  # leap_palm_T_palm
+    mount_pos, mount_quat = C.HAND_MOUNT_POS[side], C.HAND_MOUNT_QUAT  # flange_T_leap_palm
+    flange_pos, flange_quat = np.zeros(3), np.zeros(4)
+    mujoco.mju_mulPose(flange_pos, flange_quat, mount_pos, mount_quat, align_pos, align_quat)
+    root = hand.worldbody.first_body()
+    root_pos, root_quat = np.zeros(3), np.zeros(4)  # flange_T_root = flange_T_palm * palm_T_root
+    mujoco.mju_mulPose(root_pos, root_quat, flange_pos, flange_quat, np.asarray(root.pos, dtype=float),
+                       np.asarray(root.quat, dtype=float))
+    root.pos, root.quat = root_pos, root_quat
+    wrist_pos, wrist_quat = np.zeros(3), np.zeros(4)  # palm_T_leap_palm
+    mujoco.mju_negPose(wrist_pos, wrist_quat, align_pos, align_quat)
+    hand.body(palm_body).add_site(name=WRIST_SITE, pos=wrist_pos, quat=wrist_quat, size=[0.006, 0, 0],
+                                  rgba=[0.1, 0.6, 1.0, 1.0], group=4)
     return hand
 
 
@@ -120,11 +191,12 @@ def _arm_spec() -> mujoco.MjSpec:
     return arm
 
 
-def build_scene_spec(*, extras: Callable[[mujoco.MjSpec], None] | None = None) -> mujoco.MjSpec:
+def build_scene_spec(*, extras: Callable[[mujoco.MjSpec], None] | None = None, hand: str = "leap") -> mujoco.MjSpec:
     """The full bimanual scene, uncompiled.
 
     Args:
         extras: adds task objects to the spec (called last, with the world body free to extend).
+        hand: hand family on both arms (``leap``, ``allegro``, ``shadow``).
     """
     spec = mujoco.MjSpec()
     spec.modelname = "typetele_bimanual"
@@ -140,7 +212,7 @@ def build_scene_spec(*, extras: Callable[[mujoco.MjSpec], None] | None = None) -
                           material="metal", contype=0, conaffinity=0)
         frame = spec.worldbody.add_frame(pos=C.ARM_BASE_POS[side] + np.array([0, 0, C.ARM_MOUNT_HEIGHT]))
         arm = _arm_spec()
-        arm.site(FLANGE_SITE).attach_body(_hand_spec(side).worldbody.first_body(), "hand_", "")
+        arm.site(FLANGE_SITE).attach_body(_hand_spec(side, hand).worldbody.first_body(), "hand_", "")
         spec.attach(arm, prefix=prefix(side), frame=frame)
     cam_quat = np.zeros(4)
     xy = np.array(_look_at_xyaxes(C.CAMERA_POS, C.CAMERA_LOOKAT)).reshape(2, 3)
@@ -172,16 +244,17 @@ class World:
     _steps: int = 0
 
     @classmethod
-    def create(cls, *, extras: Callable[[mujoco.MjSpec], None] | None = None) -> World:
+    def create(cls, *, extras: Callable[[mujoco.MjSpec], None] | None = None, hand: str = "leap") -> World:
+        """Compile the scene with ``hand`` (a hand family) on both arms and bind its devices."""
         from typetele.sim.arm import SimArm
         from typetele.sim.hand import SimHand
 
-        model = build_scene_spec(extras=extras).compile()
+        model = build_scene_spec(extras=extras, hand=hand).compile()
         data = mujoco.MjData(model)
         world = cls(model=model, data=data)
         for side in SIDES:
             world.arms[side] = SimArm(model, data, side)
-            world.hands[side] = SimHand(model, data, side)
+            world.hands[side] = SimHand(model, data, side, hand=f"{hand}_{side}")
         world.reset()
         return world
 

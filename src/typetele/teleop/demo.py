@@ -20,6 +20,13 @@ from typetele.errors import TypeteleError
 DATASET_NAME = "dataset.zarr"
 
 
+def sim_hand_families() -> tuple[str, ...]:
+    """Hand families with a left and a right model that the simulator can mount (one root body)."""
+    from typetele.robots.hands import HANDS
+
+    return tuple(sorted({s.family for s in HANDS.values() if s.palm_body != "world"}))
+
+
 @dataclass(frozen=True, kw_only=True)
 class DemoConfig:
     """What the demo runs.
@@ -36,6 +43,7 @@ class DemoConfig:
         backend: retrieval backend (``offline`` needs no network).
         video: write an mp4 per episode.
         fast_render: render without shadows and multisampling (see :class:`~typetele.teleop.rig.SimRig`).
+        hand: robot hand family on both arms (``leap``, ``allegro``, ``shadow``); the library needs its postures.
     """
 
     task: str = "pick_place"
@@ -49,10 +57,14 @@ class DemoConfig:
     backend: str = "offline"
     video: bool = True
     fast_render: bool = True
+    hand: str = "leap"
 
     def __post_init__(self) -> None:
         if self.episodes < 1:
             raise TypeteleError(f"--episodes must be >= 1, got {self.episodes}")
+        families = sim_hand_families()
+        if self.hand not in families:
+            raise TypeteleError(f"--hand {self.hand!r} is not a simulated hand; valid: {', '.join(families)}")
         if self.max_seconds is not None and not self.max_seconds > 0:
             raise TypeteleError(f"--max-seconds must be > 0 s, got {self.max_seconds}")
         if self.width % 2 or self.height % 2:
@@ -136,7 +148,7 @@ def run_demo(config: DemoConfig, *, progress: Callable[[int, float, float], None
     retrieval_s = time.perf_counter() - start
     say(f"plan for {task.description!r}: " + "; ".join(
         f"step {i + 1}: left={s.left} right={s.right}" for i, s in enumerate(plan.steps)))
-    sim = SimRig(task, width=config.width, height=config.height, fast_render=config.fast_render)
+    sim = SimRig(task, width=config.width, height=config.height, fast_render=config.fast_render, hand=config.hand)
     out.mkdir(parents=True, exist_ok=True)
     writer = EpisodeWriter(out / DATASET_NAME, fps=config.fps, num_points=points, rgb_shape=image,
                            metadata={"task": task.name, "plan": plan.as_dict(), "source": "typetele demo"})

@@ -83,7 +83,7 @@ def operator_session(sim: SimRig, plan: Plan, library: TypeLibrary, seed: int, *
             mapper.reset()
         mappers: Mapping[str, HandMapper] = retargeting
     else:
-        mappers = type_mappers(library, operator.calibration, clock=clock)
+        mappers = type_mappers(library, operator.calibration, clock=clock, hand=getattr(sim, "hand", "leap"))
     session = Session(SessionConfig.simulated(record_fps=record_fps), rig=sim.rig, hand_input=operator.hand,
                       wrist_input=operator.wrist, mappers=mappers, plan=plan, library=library,
                       command_sources=[operator], recorder=recorder)

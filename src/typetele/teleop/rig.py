@@ -69,12 +69,13 @@ class SimRig:
     """
 
     def __init__(self, task: object | None = None, *, camera: bool = True, width: int = 640,
-                 height: int = 480, fast_render: bool = False) -> None:
+                 height: int = 480, fast_render: bool = False, hand: str = "leap") -> None:
         from typetele.sim.workspace import table_workspaces
         from typetele.sim.world import World
 
         self.task = task
-        self.world = World.create(extras=getattr(task, "build", None))
+        self.hand = hand
+        self.world = World.create(extras=getattr(task, "build", None), hand=hand)
         self._camera = None
         if camera:
             from typetele.sim.camera import SimCamera

@@ -589,7 +589,10 @@ class Session:
 
 
 def type_mappers(library: TypeLibrary, calibration: Any, *, clock: Callable[[], float], blend_s: float = 0.5,
-                 sides: Iterable[str] = SIDES, **options: Any) -> dict[str, InterpolationMapper]:
-    """One :class:`InterpolationMapper` per hand (each hand switches type on its own), on the session clock."""
-    return {s: InterpolationMapper(library, calibration, hands={s: f"leap_{s}"}, blend_s=blend_s, clock=clock,
+                 sides: Iterable[str] = SIDES, hand: str = "leap", **options: Any) -> dict[str, InterpolationMapper]:
+    """One :class:`InterpolationMapper` per hand (each hand switches type on its own), on the session clock.
+
+    ``hand`` is the robot hand family (``leap``, ``allegro``...): side ``s`` maps onto ``<hand>_<s>``.
+    """
+    return {s: InterpolationMapper(library, calibration, hands={s: f"{hand}_{s}"}, blend_s=blend_s, clock=clock,
                                    **options) for s in sides}
