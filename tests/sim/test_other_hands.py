@@ -57,7 +57,8 @@ def test_shadow_mounts_with_one_servo_per_finger_joint() -> None:
     world = World.create(hand="shadow")
     hand = world.hands["left"]
     assert hand.hand_name == "shadow_left" and len(hand.joint_names) == 24
-    hand_servos = [world.model.actuator(a).name for a in range(world.model.nu) if "/hand_" in world.model.actuator(a).name]
+    names = [world.model.actuator(a).name for a in range(world.model.nu)]
+    hand_servos = [n for n in names if "/hand_" in n]
     assert len(hand_servos) == 2 * 24  # a servo on every joint, the wrist's included (held at 0)
     hand.command(np.zeros(24))
     world.step(10)
