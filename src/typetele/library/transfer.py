@@ -36,6 +36,7 @@ IK_TOLERANCE = 1e-4  # m: stop when every fingertip is this close
 IK_ITERATIONS = 300
 IK_DAMPING = 1e-4
 CLOSING_ROUNDS = 4
+MAX_CLOSING = 0.025  # m: a fingertip target moves at most this far onto its object
 BACK_OFF_FRACTIONS = (0.95, 0.9, 0.85, 0.8, 0.7, 0.6, 0.5)  # of the stretch-to-contract target path
 
 
@@ -210,7 +211,24 @@ class ReducedFingertipIK:
         return self._data.site_xpos[self.hand.tip_site_ids].copy()
 
     def solve(self, targets: FloatArray, q_start: FloatArray) -> FloatArray:
-        """(n_joints,) rad reaching ``targets`` (n_fingers, 3) m as closely as the hand can."""
+        """(n_joints,) rad reaching ``targets`` (n_fingers, 3) m as closely as the hand can.
+
+        Solved from ``q_start`` and from the middle of every joint's range; each finger keeps
+        the solution that brings its own tip closer (fingers are independent chains), so a
+        target out of reach does not leave a finger stuck straight at a joint limit.
+        """
+        coupling = self.coupling
+        middle = coupling.joints(coupling.u_limits.mean(axis=1))
+        solutions = [self._solve_from(targets, q_start), self._solve_from(targets, middle)]
+        errors = [np.linalg.norm(self.tips(q) - targets, axis=1) for q in solutions]
+        q = solutions[0].copy()
+        for i, finger in enumerate(self.hand.fingers):
+            if errors[1][i] < errors[0][i] - 1e-4:
+                joints = list(self.hand.finger_joints[finger])
+                q[joints] = solutions[1][joints]
+        return q
+
+    def _solve_from(self, targets: FloatArray, q_start: FloatArray) -> FloatArray:
         model, data, coupling = self.hand.model, self._data, self.coupling
         u = coupling.free_part(np.asarray(q_start, dtype=np.float64))
         dof = np.array([model.joint(n).dofadr[0] for n in self.hand.joint_names])
@@ -245,11 +263,12 @@ class HandTransfer:
         self.palm_map = PalmMap.between(knuckle_frame(self.source), knuckle_frame(self.target))
         self.ik = ReducedFingertipIK(self.target)
         self.open = open_posture(self.target)
-        frame = knuckle_frame(self.target)
-        self._little_offset = (
-            frame.knuckles["little"] - frame.knuckles["ring"] if "little" in self.target.fingers else None
-        )
         self._source_tips = ReducedFingertipIK(self.source).tips
+        self._little_offset = None
+        if "little" in self.target.fingers:  # little tip beside the ring tip, as on the open hand
+            open_tips = self.ik.tips(self.open)
+            fingers = self.target.fingers
+            self._little_offset = open_tips[fingers.index("little")] - open_tips[fingers.index("ring")]
 
     def targets(self, q_source: FloatArray) -> FloatArray:
         """(n_target_fingers, 3) m targets from a LEAP joint vector (n_leap_joints,) rad."""
@@ -349,6 +368,7 @@ def _close_onto_objects(transfer: HandTransfer, role, stretch: TransferredPostur
     scene = build_posture_scene(transfer.target.name, placed)
     fingers = transfer.target.fingers
     targets = contract.targets.copy()
+    start = targets.copy()
     best = contract
     for _ in range(CLOSING_ROUNDS):
         moved = False
@@ -356,9 +376,12 @@ def _close_onto_objects(transfer: HandTransfer, role, stretch: TransferredPostur
             for finger in _meant(transfer, obj, role, stretch.q, best.q):
                 gap, vector = _gap(scene, best.q, finger, k)
                 length = np.linalg.norm(vector)
-                if gap < TOUCH_DISTANCE or not np.isfinite(gap) or length < 1e-9:
+                i = fingers.index(finger)
+                if gap < TOUCH_DISTANCE or gap > MAX_CLOSING or length < 1e-9:
                     continue
-                targets[fingers.index(finger)] += vector * (gap + 0.5 * TOUCH_DISTANCE) / length
+                step = targets[i] + vector * (gap + 0.5 * TOUCH_DISTANCE) / length - start[i]
+                norm = np.linalg.norm(step)
+                targets[i] = start[i] + (step if norm <= MAX_CLOSING else step * MAX_CLOSING / norm)
                 moved = True
         if not moved:
             break

@@ -365,6 +365,22 @@ def _prepared_hand_spec(name: str) -> mujoco.MjSpec:
         else:
             pos = _geometric_tip(raw, body_name)
         body.add_site(name=f"tip_{finger}", pos=pos, size=[0.004, 0, 0], rgba=[1, 0.2, 0.2, 1], group=4)
+    if hand.palm_body == "world":
+        # MuJoCo filters contacts between a body and its parent, except when the parent is the
+        # world; a palm fused into the world would collide with every finger's first link.
+        for child in spec.worldbody.bodies:
+            spec.add_exclude(bodyname1="world", bodyname2=child.name)
+        # its URDF collision meshes overlap the palm at rest: those overlaps are not collisions
+        model = spec.compile()
+        data = mujoco.MjData(model)
+        mujoco.mj_forward(model, data)
+        pairs = set()
+        for contact in data.contact[: data.ncon]:
+            b1, b2 = model.geom_bodyid[contact.geom1], model.geom_bodyid[contact.geom2]
+            if 0 in (b1, b2):
+                pairs.add((model.body(b1).name, model.body(b2).name))
+        for b1, b2 in sorted(pairs):
+            spec.add_exclude(bodyname1=b1, bodyname2=b2)
     return spec
 
 
