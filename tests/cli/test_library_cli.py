@@ -112,4 +112,5 @@ def test_library_validate_of_a_good_folder_says_how_many_are_valid(tmp_path) -> 
         (tmp_path / f"{name}.json").write_text((BUILTIN_DIR / f"{name}.json").read_text())
     result = runner.invoke(app, ["library", "validate", str(tmp_path)])
     assert result.exit_code == 0, result.output
-    assert "2 types valid on leap_left, leap_right" in result.output
+    assert "2 types valid on " in result.output
+    assert "leap_left, leap_right" in result.output and "allegro_right" in result.output  # transferred hands too

@@ -435,6 +435,12 @@ def transfer_role(kind, role: str, transfer: HandTransfer, vectors) -> RoleTrans
     v = vectors(kind.id, transfer.source.name, role)
     chosen = kind.roles[role]
     stretch = transfer.posture(v.stretch)
+    # a stretch that self-collides on this hand opens towards the hand's open posture
+    open_tips = transfer.ik.tips(transfer.open)
+    for fraction in BACK_OFF_FRACTIONS:
+        if not check_postures(transfer.target.name, stretch.q, stretch.q, (), chosen.finger_roles).self_collisions:
+            break
+        stretch = transfer.reach(open_tips + fraction * (stretch.targets - open_tips), transfer.open)
     contract = transfer.posture(v.contract, stretch.q)
     report = check_postures(transfer.target.name, stretch.q, contract.q, (), chosen.finger_roles)
     # A contact the LEAP design makes can overlap on a hand with thicker fingertips: close less
