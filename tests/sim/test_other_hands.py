@@ -77,3 +77,12 @@ def test_demo_config_refuses_an_unknown_hand_family() -> None:
         DemoConfig(hand="robotiq")
     assert DemoConfig(hand="allegro").hand == "allegro"
     assert mujoco.mjVERSION_HEADER > 0
+
+
+def test_allegro_picks_the_ball_and_places_it_in_the_basket() -> None:
+    """The pick-and-place task's scripted solution, in physics, with Allegro hands on its transferred postures."""
+    from typetele.sim.scripted import ScriptedRunner
+    from typetele.sim.tasks import make_task
+
+    result = ScriptedRunner(make_task("pick_place"), hand="allegro").run(0)
+    assert result.success, result

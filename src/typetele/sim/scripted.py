@@ -43,19 +43,20 @@ class RunResult:
 class PostureSource:
     """Joint vectors of type postures per hand, from the type library (cached)."""
 
-    def __init__(self, library: TypeLibrary | None = None) -> None:
+    def __init__(self, library: TypeLibrary | None = None, *, hand: str = "leap") -> None:
         self.library = library or TypeLibrary.load()
+        self.hand = hand  # hand family: side s uses the postures of <hand>_<s>
         self._cache: dict[tuple[str, Side], tuple[np.ndarray, np.ndarray]] = {}
         self._fingers: dict[Side, dict[str, tuple[int, ...]]] = {}
 
     def posture(self, goal: HandGoal, side: Side) -> np.ndarray:
-        """(16,) rad: ``stretch + r * (contract - stretch)``, ``r`` the goal's closure of each finger."""
+        """(n_joints,) rad: ``stretch + r * (contract - stretch)``, ``r`` the goal's closure of each finger."""
         key = (goal.type_id, side)
         if key not in self._cache:
-            vectors = self.library.vectors(goal.type_id, f"leap_{side}")
+            vectors = self.library.vectors(goal.type_id, f"{self.hand}_{side}")
             self._cache[key] = (vectors.stretch, vectors.contract)
         if side not in self._fingers:
-            self._fingers[side] = dict(load_hand(f"leap_{side}").finger_joints)
+            self._fingers[side] = dict(load_hand(f"{self.hand}_{side}").finger_joints)
         stretch, contract = self._cache[key]
         ratio = np.full(len(stretch), goal.ratio(""))
         for finger, idx in self._fingers[side].items():
@@ -66,10 +67,10 @@ class PostureSource:
 class ScriptedRunner:
     """Builds a task's world once and runs its solution for any seed."""
 
-    def __init__(self, task: Task, *, postures: PostureSource | None = None) -> None:
+    def __init__(self, task: Task, *, postures: PostureSource | None = None, hand: str = "leap") -> None:
         self.task = task
-        self.world = World.create(extras=task.build)
-        self.postures = postures or PostureSource()
+        self.world = World.create(extras=task.build, hand=hand)
+        self.postures = postures or PostureSource(hand=hand)
         self.estop = EmergencyStop()
         clock = lambda: self.world.time  # noqa: E731  (sim time drives the controllers)
         self.arms = {s: ArmController(self.world.arms[s], ArmControlConfig(), clock=clock, estop=self.estop)
