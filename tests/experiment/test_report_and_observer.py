@@ -45,13 +45,14 @@ def test_the_chart_is_a_png(tmp_path):
         assert image.format == "PNG" and image.width > 400 and image.height > 300
 
 
-def test_success_must_hold_and_counts_from_its_start():
+def test_success_must_hold_and_counts_when_confirmed():
     state = {"ok": False}
     monitor = SuccessMonitor(lambda: state["ok"], hold_s=0.2)
     for t, ok in [(0.0, False), (0.1, True), (0.2, False), (0.3, True), (0.4, True), (0.5, True), (0.6, False)]:
         state["ok"] = ok
         monitor.update(t)
-    assert monitor.achieved and monitor.achieved_at == pytest.approx(0.3)
+    assert monitor.achieved and monitor.achieved_at == pytest.approx(0.5)
+    assert monitor.began_at == pytest.approx(0.3)
     never = SuccessMonitor(lambda: True, hold_s=0.2)
     never.update(0.0)
     never.update(0.1)

@@ -68,7 +68,7 @@ class ScriptedRunner:
 
     def __init__(self, task: Task, *, postures: PostureSource | None = None) -> None:
         self.task = task
-        self.world = World.create(extras=task.build)
+        self.world = World.create(extras=task.build, tick=task.tick)
         self.postures = postures or PostureSource()
         self.estop = EmergencyStop()
         clock = lambda: self.world.time  # noqa: E731  (sim time drives the controllers)

@@ -163,22 +163,26 @@ class World:
 
     ``step()`` advances physics by one ``TIMESTEP`` and runs each arm's servo every
     ``ARM_SERVO_DECIMATION`` steps. Devices read from and write to ``data`` only here.
+    ``tick`` (a task's mechanisms: a sprayer's pump, paper that the blades cut) is called
+    with ``(model, data)`` after every servo period.
     """
 
     model: mujoco.MjModel
     data: mujoco.MjData
     arms: dict[Side, object] = field(default_factory=dict)
     hands: dict[Side, object] = field(default_factory=dict)
+    tick: Callable[[mujoco.MjModel, mujoco.MjData], None] | None = None
     _steps: int = 0
 
     @classmethod
-    def create(cls, *, extras: Callable[[mujoco.MjSpec], None] | None = None) -> World:
+    def create(cls, *, extras: Callable[[mujoco.MjSpec], None] | None = None,
+               tick: Callable[[mujoco.MjModel, mujoco.MjData], None] | None = None) -> World:
         from typetele.sim.arm import SimArm
         from typetele.sim.hand import SimHand
 
         model = build_scene_spec(extras=extras).compile()
         data = mujoco.MjData(model)
-        world = cls(model=model, data=data)
+        world = cls(model=model, data=data, tick=tick)
         for side in SIDES:
             world.arms[side] = SimArm(model, data, side)
             world.hands[side] = SimHand(model, data, side)
@@ -221,3 +225,5 @@ class World:
                     arm.sync()  # type: ignore[attr-defined]
                 for hand in self.hands.values():
                     hand.sync()  # type: ignore[attr-defined]
+                if self.tick is not None:
+                    self.tick(self.model, self.data)

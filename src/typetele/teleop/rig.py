@@ -66,7 +66,7 @@ class SimRig:
         from typetele.sim.world import World
 
         self.task = task
-        self.world = World.create(extras=getattr(task, "build", None))
+        self.world = World.create(extras=getattr(task, "build", None), tick=getattr(task, "tick", None))
         self._camera = None
         if camera:
             from typetele.sim.camera import SimCamera

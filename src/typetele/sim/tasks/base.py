@@ -91,6 +91,9 @@ class Task(ABC):
     def solution(self) -> list[Phase]:
         """A scripted sequence of wrist poses and type postures that completes the task."""
 
+    def tick(self, model: mujoco.MjModel, data: mujoco.MjData) -> None:  # noqa: B027  (optional)
+        """The scene's own mechanisms, run after every servo period (a pump, paper the blades cut)."""
+
     def info(self) -> dict[str, object]:
         return {"name": self.name, "title": self.title, "description": self.description,
                 "types": {s: list(t) for s, t in self.type_ids.items()}}
@@ -110,6 +113,31 @@ def set_free_pose(model: mujoco.MjModel, data: mujoco.MjData, joint: str, pos: F
 def body_pos(model: mujoco.MjModel, data: mujoco.MjData, body: str) -> FloatArray:
     """World position of ``body``, (3,) m."""
     return data.xpos[model.body(body).id].copy()
+
+
+#: an object slower than this is at rest, m/s
+REST_SPEED = 0.03
+
+
+def body_speed(model: mujoco.MjModel, data: mujoco.MjData, body: str) -> float:
+    """Linear speed of the free body ``body``'s origin, m/s."""
+    dof = model.jnt_dofadr[model.body(body).jntadr[0]]
+    return float(np.linalg.norm(data.qvel[dof : dof + 3]))
+
+
+def hand_geoms(model: mujoco.MjModel, *sides: Side) -> np.ndarray:
+    """Ids of the collision geoms of the ``sides`` hands (default both)."""
+    return np.concatenate([body_subtree_geoms(model, f"{s}/hand_") for s in (sides or ("left", "right"))])
+
+
+def at_rest_in(model: mujoco.MjModel, data: mujoco.MjData, body: str, center: FloatArray, half: FloatArray,
+               hands: np.ndarray) -> bool:
+    """Whether ``body`` lies in the box ``center +- half`` (world, m), at rest, touched by none of ``hands``.
+
+    A placed object is done when it is in its goal, still, and the hand has let go of it.
+    """
+    return (in_box(body_pos(model, data, body), center, half) and body_speed(model, data, body) < REST_SPEED
+            and not touching(model, data, body, hands))
 
 
 def in_box(point: FloatArray, center: FloatArray, half: FloatArray) -> bool:

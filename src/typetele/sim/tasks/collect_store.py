@@ -21,11 +21,11 @@ from typetele.sim.tasks.base import (
     Task,
     add_basket,
     add_free_body,
-    body_pos,
+    at_rest_in,
     cylinder_grasp,
     design_pose,
     grasp_and_place,
-    in_box,
+    hand_geoms,
     moved,
     set_free_pose,
 )
@@ -52,7 +52,7 @@ class CollectStore(Task):
     title = "Collect and Store"
     description = "Collect the doll, the broom and the basketball from the table and store them in the basket."
     type_ids = {"right": tuple(TYPES[o] for o in OBJECTS)}  # noqa: RUF012
-    time_limit = 34.0
+    time_limit = 36.0
 
     def build(self, spec: mujoco.MjSpec) -> None:
         doll = add_free_body(spec, "doll")  # a 20 cm plush doll sitting on the table
@@ -72,7 +72,8 @@ class CollectStore(Task):
                        fromto=[0, -BRUSH_HALF[1], BRUSH_HALF[2] - HANDLE_R,
                                0, -BRUSH_HALF[1] - HANDLE_LEN, BRUSH_HALF[2] - HANDLE_R], condim=4)
         ball = add_free_body(spec, "basketball")
-        ball.add_geom(type=SPHERE, size=[BALL_R, 0, 0], mass=0.06, rgba=[0.85, 0.4, 0.12, 1], condim=4,
+        # condim 6: a foam ball's rolling resistance (without it, it rolls on across the basket's floor)
+        ball.add_geom(type=SPHERE, size=[BALL_R, 0, 0], mass=0.06, rgba=[0.85, 0.4, 0.12, 1], condim=6,
                       friction=[1.0, 0.01, 0.001])
         add_basket(spec, "basket", BASKET, BASKET_INNER)
 
@@ -85,10 +86,12 @@ class CollectStore(Task):
             p[:2] += rng.uniform(-0.01, 0.01, 2)
             self.layout[name] = p
             set_free_pose(model, data, name, p)
+        self._hands = hand_geoms(model)
 
     def success(self, model: mujoco.MjModel, data: mujoco.MjData) -> bool:
+        """All three objects at rest inside the basket (below its rim), no hand touching them."""
         centre = BASKET + np.array([0, 0, BASKET_INNER[2]])
-        return all(in_box(body_pos(model, data, n), centre, BASKET_INNER + np.array([0, 0, 0.05])) for n in OBJECTS)
+        return all(at_rest_in(model, data, n, centre, BASKET_INNER, self._hands) for n in OBJECTS)
 
     def solution(self) -> list[Phase]:
         places = {"doll": BASKET + np.array([-0.06, -0.08, 0.16]), "broom": BASKET + np.array([0.04, 0.0, 0.17]),
@@ -108,6 +111,7 @@ class CollectStore(Task):
                                           back_off=0.15, lift=0.3, prefix=f"{name}: ")
             last = next(ph.wrist["right"] for ph in reversed(phases) if "right" in ph.wrist)
             phases.append(Phase(f"{name}: hand up out of the basket", 1.0, {"right": moved(last, [0, 0, 0.15])}))
+        phases.append(Phase("the objects settle in the basket", 1.5, {}))
         return phases
 
 

@@ -21,6 +21,7 @@ from typetele.sim.tasks.base import (
     add_free_body,
     backed_off,
     body_pos,
+    body_speed,
     body_subtree_geoms,
     cylinder_grasp,
     moved,
@@ -36,6 +37,7 @@ STAND_H, STAND_R = 0.06, 0.022  # m, a slim post with a small top
 GIVER_Z, RECEIVER_Z = -0.058, 0.062  # m, where each wrap's design cylinder centre sits along the can
 MEET = np.array([0.50, 0.02, TABLE_Z + 0.32])  # m, the can's centre at the handover
 CYL = mujoco.mjtGeom.mjGEOM_CYLINDER
+HELD_SPEED = 0.1  # m/s, a can moving faster than the hand does is slipping or falling
 
 
 class Handover(Task):
@@ -64,8 +66,10 @@ class Handover(Task):
         self._static = np.array([model.geom("table_top").id, *body_subtree_geoms(model, "stand")])
 
     def success(self, model: mujoco.MjModel, data: mujoco.MjData) -> bool:
+        """The can held up by the right hand alone (not slipping), the left hand and the stand clear of it."""
         can = body_pos(model, data, "can")
-        return (can[2] > TABLE_Z + 0.1 and touching(model, data, "can", self._right)
+        return (can[2] > TABLE_Z + 0.1 and body_speed(model, data, "can") < HELD_SPEED
+                and touching(model, data, "can", self._right)
                 and not touching(model, data, "can", self._left) and not touching(model, data, "can", self._static))
 
     def solution(self) -> list[Phase]:

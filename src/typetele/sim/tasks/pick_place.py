@@ -13,9 +13,10 @@ from typetele.sim.tasks.base import (
     Task,
     add_basket,
     add_free_body,
-    body_pos,
+    at_rest_in,
     grasp_and_place,
-    in_box,
+    hand_geoms,
+    moved,
     set_free_pose,
 )
 
@@ -31,7 +32,7 @@ class PickPlace(Task):
     title = "Pick and Place"
     description = "Pick up the tennis ball and place it into the basket."
     type_ids = {"right": ("power_sphere_grasp",)}  # noqa: RUF012
-    time_limit = 12.0
+    time_limit = 13.0
 
     def build(self, spec: mujoco.MjSpec) -> None:
         ball = add_free_body(spec, "ball")
@@ -44,14 +45,18 @@ class PickPlace(Task):
         pos[:2] += rng.uniform(-0.015, 0.015, 2)
         self.layout["ball"] = pos
         set_free_pose(model, data, "ball", pos)
+        self._hands = hand_geoms(model)
 
     def success(self, model: mujoco.MjModel, data: mujoco.MjData) -> bool:
+        """The ball at rest inside the basket (below its rim), no hand touching it."""
         centre = BASKET + np.array([0, 0, BASKET_INNER[2]])
-        return in_box(body_pos(model, data, "ball"), centre, BASKET_INNER)
+        return at_rest_in(model, data, "ball", centre, BASKET_INNER, self._hands)
 
     def solution(self) -> list[Phase]:
         # palm down over the ball, which is about the design sphere's size; the thumb comes in
         # mostly closed so it clears the table
         t = "power_sphere_grasp"
-        return grasp_and_place("right", Pose(self.layout["ball"], [1, 0, 0, 0]), t, shift=BALL_SHIFT,
-                               approach=HandGoal(t, 0.3, {"thumb": 0.9}), place=BASKET + np.array([0, 0, 0.09]))
+        phases = grasp_and_place("right", Pose(self.layout["ball"], [1, 0, 0, 0]), t, shift=BALL_SHIFT,
+                                 approach=HandGoal(t, 0.3, {"thumb": 0.9}), place=BASKET + np.array([0, 0, 0.09]))
+        released = next(ph.wrist["right"] for ph in reversed(phases) if "right" in ph.wrist)
+        return [*phases, Phase("hand up out of the basket", 1.0, {"right": moved(released, [0, 0, 0.12])})]

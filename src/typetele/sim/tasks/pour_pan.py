@@ -24,11 +24,11 @@ from typetele.sim.tasks.base import (
     Task,
     add_basket,
     add_free_body,
+    at_rest_in,
     backed_off,
     body_pos,
     body_subtree_geoms,
     cylinder_grasp,
-    in_box,
     moved,
     rotated,
     set_free_pose,
@@ -52,6 +52,8 @@ BASKET = np.array([0.50, 0.12, TABLE_Z])
 BASKET_INNER = np.array([0.12, 0.12, 0.07])
 N_CONTENTS = 3
 POUR_TIP = 1.2  # rad, the wrist's forward tip (the pan's far rim goes down)
+#: m the grip rises over the table before the pour: the tipped pan's far rim clears the basket's wall
+POUR_LIFT = 0.40
 POUR_REACH = 0.10  # m, from the grip to where the contents leave the tipped pan, along the handle
 BOX, CYL = mujoco.mjtGeom.mjGEOM_BOX, mujoco.mjtGeom.mjGEOM_CYLINDER
 #: handle direction in the pan frame: outwards along -y (towards the right arm)
@@ -108,16 +110,18 @@ class PourPan(Task):
             set_free_pose(model, data, f"food{i}", pan + np.array([0.04 * np.cos(a), 0.04 * np.sin(a), 0.017]))
 
     def success(self, model: mujoco.MjModel, data: mujoco.MjData) -> bool:
+        """All the contents at rest in the basket (below its rim), the pan still in the hand above the rim."""
         centre = BASKET + np.array([0, 0, BASKET_INNER[2]])
         rim = BASKET[2] + 2 * BASKET_INNER[2]
         held = touching(model, data, "pan", self._right) and body_pos(model, data, "pan")[2] > rim
-        return held and all(in_box(body_pos(model, data, f"food{i}"), centre, BASKET_INNER) for i in range(N_CONTENTS))
+        return held and all(at_rest_in(model, data, f"food{i}", centre, BASKET_INNER, self._right)
+                            for i in range(N_CONTENTS))
 
     def solution(self) -> list[Phase]:
         pan = self.layout["pan"]
         grip = pan + GRIP_ROOT + GRIP_AT * HANDLE_DIR
         palm = cylinder_grasp(grip, HANDLE_DIR, TYPE, "right", palm_normal=[0, 0, -1], fingers=[1, 0, 0])
-        lift = 0.32
+        lift = POUR_LIFT
         # carry: the grip so that the tipped pan's far rim is over the basket's centre
         spot = grip[:2] - POUR_REACH * HANDLE_DIR[:2]
         delta = np.r_[BASKET[:2] - spot, lift]
