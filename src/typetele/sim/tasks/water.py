@@ -5,7 +5,10 @@ the water, behave enough like one for these tasks: they rest on a container's
 floor, slide towards its lowest opening when it tips, pour out of a spout and stay
 in a bowl. Their contacts are frictionless (``condim`` 1, and ``priority`` so that
 the sphere's setting wins over the other geom's), so they slide rather than roll
-and cost one constraint row each.
+and cost one constraint row each. Their contacts are stiff (a 4 ms time constant,
+MuJoCo's default is 20 ms), so that a fast droplet stops within its radius instead of
+sinking through a thin floor; a viscous drag (free-joint damping, time constant
+``drag_s``) stands for the air's and brings spilled droplets to rest.
 """
 
 from __future__ import annotations
@@ -21,14 +24,14 @@ WATER_RGBA = (0.25, 0.55, 0.95, 0.85)
 
 
 class Water:
-    """``count`` droplets named ``<prefix>0`` .. : spheres of ``radius`` m and ``mass`` kg each.
+    """``count`` droplets named ``<prefix>0`` .. : spheres of ``radius`` m and ``mass`` kg each, drag ``drag_s`` s.
 
     Call :meth:`build` on the scene spec, :meth:`bind` once on the compiled model, then
     :meth:`place` at every reset.
     """
 
-    def __init__(self, prefix: str, count: int, *, radius: float, mass: float) -> None:
-        self.prefix, self.count, self.radius, self.mass = prefix, count, radius, mass
+    def __init__(self, prefix: str, count: int, *, radius: float, mass: float, drag_s: float = 1.0) -> None:
+        self.prefix, self.count, self.radius, self.mass, self.drag_s = prefix, count, radius, mass, drag_s
         self._qpos = np.zeros(0, dtype=int)
         self._dof = np.zeros(0, dtype=int)
 
@@ -39,9 +42,11 @@ class Water:
     def build(self, spec: mujoco.MjSpec, *, rgba: tuple[float, ...] = WATER_RGBA) -> None:
         for name in self.names:
             body = spec.worldbody.add_body(name=name)
-            body.add_freejoint(name=name)
+            joint = body.add_freejoint(name=name)
+            joint.damping = [self.mass / self.drag_s, 0.0, 0.0]  # N s/m: the speed decays by e in drag_s
             body.add_geom(name=f"{name}_geom", type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[self.radius, 0, 0],
-                          mass=self.mass, rgba=list(rgba), condim=1, priority=2, friction=[0.0, 0.0, 0.0])
+                          mass=self.mass, rgba=list(rgba), condim=1, priority=2, friction=[0.0, 0.0, 0.0],
+                          solref=[0.004, 1.0])
 
     def bind(self, model: mujoco.MjModel) -> None:
         """Look up the droplets' state addresses in ``model``."""
