@@ -69,7 +69,7 @@ class ScriptedRunner:
 
     def __init__(self, task: Task, *, postures: PostureSource | None = None, hand: str = "leap") -> None:
         self.task = task
-        self.world = World.create(extras=task.build, hand=hand)
+        self.world = World.create(extras=task.build, tick=task.tick, hand=hand)
         self.postures = postures or PostureSource(hand=hand)
         self.estop = EmergencyStop()
         clock = lambda: self.world.time  # noqa: E731  (sim time drives the controllers)

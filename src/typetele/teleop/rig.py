@@ -75,7 +75,7 @@ class SimRig:
 
         self.task = task
         self.hand = hand
-        self.world = World.create(extras=getattr(task, "build", None), hand=hand)
+        self.world = World.create(extras=getattr(task, "build", None), tick=getattr(task, "tick", None), hand=hand)
         self._camera = None
         if camera:
             from typetele.sim.camera import SimCamera
