@@ -33,8 +33,8 @@ def test_summary_follows_the_papers_definitions():
     assert tg["trials"] == 3 and tg["failures"] == {"unstable_grasp": 1}
     assert rows[2]["t_single_s"] is None and rows[2]["success_rate"] == 0.0
     table = markdown_table(rows, titles={"pick_place": "Pick and Place"})
-    assert "| Pick and Place | type_guided | 66.7% | 100.0% | 37.0 | 11.00 | 3 | unstable_grasp 1 |" in table
-    assert "| Pick and Place | retargeting | 0.0% | 95.2% | 14.0 | – | 1 | self_collision 1 |" in table
+    assert "| Pick and Place | type_guided | 66.7% | 100.0% | 37.0 | 11.00 | 3 | 0 | 0 | unstable_grasp 1 |" in table
+    assert "| Pick and Place | retargeting | 0.0% | 95.2% | 14.0 | – | 1 | 0 | 0 | self_collision 1 |" in table
 
 
 def test_the_chart_is_a_png(tmp_path):
@@ -102,6 +102,9 @@ def test_observer_sees_a_lift_then_a_slip():
     observer.update(2.0)
     diagnosis = observer.diagnose(3.0)
     assert diagnosis.kind == "unstable_grasp" and diagnosis.at_s == pytest.approx(2.0)
+    held, lost = diagnosis.views  # the pair a frame shows: the ball in the hand, then gone
+    assert (held.label, lost.label) == ("held", "lost") and held.body == lost.body == "ball"
+    assert 1.0 <= held.at_s < 2.0 <= lost.at_s
 
 
 def test_observer_sees_fingers_of_one_hand_collide_and_a_miss():
@@ -114,6 +117,8 @@ def test_observer_sees_fingers_of_one_hand_collide_and_a_miss():
     diagnosis = observer.diagnose(1.0)
     assert diagnosis.kind == "self_collision" and diagnosis.side == "right"
     assert diagnosis.at_s == pytest.approx(0.15)
+    (view,) = diagnosis.views  # aimed at the contact, between the two fingertips
+    assert view.point is not None and abs(view.point[0] - 0.315) < 0.03 and abs(view.point[2] - 0.5) < 0.03
     clean = TrialObserver(model, data, hands=("left",))
     clean.start()
     _place(model, data, 0.2, 0.9)

@@ -123,11 +123,14 @@ def latency(
 def teleop(
     tasks: str = typer.Option("all", "--tasks", help="Comma-separated task names, or 'all' (the paper's nine)."),
     trials: int = typer.Option(20, "--trials", help="Trials per task and system."),
-    seed: int = typer.Option(0, "--seed", help="Seed of the first trial; trial k uses seed + k."),
+    seed: int = typer.Option(1000, "--seed", help="Seed of the first trial; trial k uses seed + k (tuning: 0-99)."),
     systems: str = typer.Option("type_guided,retargeting", "--systems", help="Comma-separated systems to run."),
     workers: int | None = typer.Option(None, "--workers", help="Processes (default: one per CPU core)."),
     out: Path = typer.Option(Path("out/bench_teleop"), "--out", help="Folder for the table, chart and frames."),
     frames: bool = typer.Option(True, "--frames/--no-frames", help="Render a frame of each failure kind."),
+    operator: str = typer.Option("practised", "--operator", help="The operator model: practised or scripted."),
+    corrections: bool = typer.Option(True, "--corrections/--no-corrections",
+                                     help="Let the operator correct the retrieved plan's types (off: as retrieved)."),
     json_output: bool = typer.Option(False, "--json", help="End with one JSON line: {\"results\": [...]}."),
 ) -> None:
     """The paper's teleoperation experiment (Table 1) in simulation: type-guided against retargeting."""
@@ -136,7 +139,8 @@ def teleop(
 
     names = list(TASKS) if tasks.strip() == "all" else [t.strip() for t in tasks.split(",") if t.strip()]
     config = ExperimentConfig(tasks=names, trials=trials, seed=seed,
-                              systems=[s.strip() for s in systems.split(",") if s.strip()], workers=workers, out=out)
+                              systems=[s.strip() for s in systems.split(",") if s.strip()], workers=workers, out=out,
+                              failure_frames=frames, operator=operator, corrections=corrections)
     report = run_experiment(config, log=lambda text: typer.echo(text, err=True))
     from typetele.experiment.report import markdown_table
 
@@ -145,5 +149,5 @@ def teleop(
     for name, path in report["files"].items():
         typer.echo(f"{name}: {', '.join(path) if isinstance(path, list) else path}")
     if json_output:
-        print_json({"results": [{k: r[k] for k in ("task", "system", "success_rate", "t_all_s", "t_single_s",
-                                                     "trials")} for r in report["results"]]})
+        keys = ("task", "system", "success_rate", "t_all_s", "t_single_s", "trials", "corrections", "errors")
+        print_json({"results": [{k: r[k] for k in keys} for r in report["results"]]})

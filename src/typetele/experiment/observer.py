@@ -50,14 +50,29 @@ class _ObjectTrack:
 
 
 @dataclass
+class View:
+    """A moment that shows a failure: ``at_s`` s into the trial, the camera aimed at ``point`` (3,) m (world),
+    else at ``body``'s origin, else at the failing hand's palm; ``label`` names the moment ("held", "lost")."""
+
+    at_s: float
+    label: str = ""
+    body: str | None = None
+    point: list[float] | None = None
+
+
+@dataclass
 class Diagnosis:
-    """Why a trial failed: ``kind`` (a :data:`FAILURE_KINDS` key), when it showed (s) and in words."""
+    """Why a trial failed: ``kind`` (a :data:`FAILURE_KINDS` key), when it showed (s) and in words.
+
+    ``views`` are the moments a picture of the failure shows (an unstable grasp: held, then lost).
+    """
 
     kind: str
     at_s: float
     detail: str
     side: str = "right"
     evidence: dict[str, float | str | None] = field(default_factory=dict)
+    views: list[View] = field(default_factory=list)
 
 
 class TrialObserver:
@@ -85,6 +100,7 @@ class TrialObserver:
         self.finger_pairs: dict[str, dict[tuple[str, str], float]] = {s: {} for s in SIDES}
         self.self_contact_s = {s: 0.0 for s in SIDES}
         self.self_collision_at: dict[str, float | None] = {s: None for s in SIDES}
+        self.self_collision_point: dict[str, list[float] | None] = {s: None for s in SIDES}
         self.touch_side: dict[str, str] = {}
         self._last_t: float | None = None
 
@@ -112,6 +128,7 @@ class TrialObserver:
                     pairs[pair] = pairs.get(pair, 0.0) + dt
                 if self.self_contact_s[side] >= SELF_COLLISION_S and self.self_collision_at[side] is None:
                     self.self_collision_at[side] = t
+                    self.self_collision_point[side] = [float(v) for v in contacts.pos[np.flatnonzero(mine)[0]]]
         for name, track in self.objects.items():
             by_hand = np.concatenate([h2[b1 == track.body], h1[b2 == track.body]])
             by_hand = by_hand[by_hand >= 0]
@@ -134,6 +151,16 @@ class TrialObserver:
             name = self.model.joint(j).name
             self.tool_progress[name] = max(self.tool_progress[name], abs(q - low) / span)
 
+    def _gap(self, side: str) -> list[float] | None:
+        """World point (3,) m halfway between ``side``'s palm and the object nearest to it, now."""
+        palm = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_BODY, f"{side}/hand_palm")
+        if palm < 0 or not self.objects:
+            return None
+        at = self.data.xpos[palm]
+        objects = [self.data.xpos[t.body] for t in self.objects.values()]
+        nearest = min(objects, key=lambda p: float(np.linalg.norm(p - at)))
+        return [float(v) for v in (at + nearest) / 2]
+
     def diagnose(self, end_s: float) -> Diagnosis:
         """Why the (failed) trial failed, from what was seen; the first kind that applies."""
         sides_used = list(dict.fromkeys(self.touch_side.values())) or list(self.hands)
@@ -144,24 +171,34 @@ class TrialObserver:
                 pairs = sorted(self.finger_pairs[side].items(), key=lambda kv: -kv[1])
                 names = ", ".join(f"{a}-{b} {t:.1f} s" for (a, b), t in pairs[:3])
                 return Diagnosis("self_collision", at, f"{side} fingers touch for {held_s:.1f} s ({names})", side,
-                                 {"self_contact_s": round(held_s, 2)})
+                                 {"self_contact_s": round(held_s, 2)},
+                                 [View(at, "fingers collide", point=self.self_collision_point[side])])
         if not any(t.touched for t in self.objects.values()):
-            return Diagnosis("no_contact", end_s, "no object was touched", next(iter(sides_used)))
+            side = next(iter(sides_used))
+            return Diagnosis("no_contact", end_s, "no object was touched", side,
+                             views=[View(end_s, "never touched", point=self._gap(side))])
         lost = [(t.lost_at, n) for n, t in self.objects.items() if t.lost_at is not None]
         if lost:
             at, name = min(lost)
-            return Diagnosis("unstable_grasp", at, f"{name} lifted at {self.objects[name].lifted_at:.1f} s, "
-                             f"lost at {at:.1f} s", self.touch_side.get(name, self.hands[0]))
+            lifted = self.objects[name].lifted_at
+            assert lifted is not None
+            held = min(lifted + 0.5 * (at - lifted), lifted + 1.0)
+            return Diagnosis("unstable_grasp", at, f"{name} lifted at {lifted:.1f} s, lost at {at:.1f} s",
+                             self.touch_side.get(name, self.hands[0]), {"lifted_s": round(lifted, 2)},
+                             [View(held, "held", body=name), View(at + 0.1, "lost", body=name)])
         unworked = [n for n, p in self.tool_progress.items() if p < TOOL_MOVED]
         if unworked:
             name = unworked[0]
+            body = self.model.body(self.model.jnt_bodyid[self.model.joint(name).id]).name
             return Diagnosis("wrong_contact", end_s, f"{name} reached {100 * self.tool_progress[name]:.0f}% of its "
-                             "range", next(iter(sides_used)), {"tool_progress": round(self.tool_progress[name], 2)})
+                             "range", next(iter(sides_used)), {"tool_progress": round(self.tool_progress[name], 2)},
+                             [View(end_s, "tool not worked", body=body)])
         touched = [n for n, t in self.objects.items() if t.touched]
         never_lifted = [n for n in touched if self.objects[n].lifted_at is None]
         if never_lifted and not self.tools:
             name = never_lifted[0]
             return Diagnosis("weak_grasp", end_s, f"{name} touched but never lifted",
-                             self.touch_side.get(name, self.hands[0]))
+                             self.touch_side.get(name, self.hands[0]), views=[View(end_s, "not lifted", body=name)])
         return Diagnosis("incomplete", end_s, "objects held but not where the task needs them",
-                         next(iter(sides_used)))
+                         next(iter(sides_used)), views=[View(end_s, "where it ended", body=touched[0] if touched
+                                                             else None)])

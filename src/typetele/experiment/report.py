@@ -5,7 +5,10 @@ The paper's definitions, for ``n`` trials of a task with one system:
 * ``success_rate``: successful trials / ``n``;
 * ``t_all_s``: the time spent on all ``n`` trials, failures included (a success ends at
   the moment the task is done, a failure when the operator gives up at the script's end), s;
-* ``t_single_s``: the mean duration of the successful trials, s (``None`` without one).
+* ``t_single_s``: the mean duration of the successful trials, s (``None`` without one);
+* ``corrections``: the type corrections ("switch ...") the operator said, summed over the trials;
+* ``errors``: trials that broke (an exception, a dead device) instead of running; they
+  count as trials without success and have no failure kind.
 """
 
 from __future__ import annotations
@@ -55,6 +58,8 @@ def summarize(trials: Iterable[TrialResult], task_order: Sequence[str]) -> list[
                 "t_all_s": round(sum(t.duration_s for t in group), 2),
                 "t_single_s": round(sum(wins) / len(wins), 2) if wins else None,
                 "trials": len(group),
+                "corrections": sum(t.corrections for t in group),
+                "errors": sum(t.error is not None for t in group),
                 "failures": failures,
             })
     return rows
@@ -66,20 +71,24 @@ def _cell(value: float | None, fmt: str) -> str:
 
 def markdown_table(rows: Sequence[dict[str, Any]], *, titles: dict[str, str] | None = None) -> str:
     """The table as markdown, with the paper's success rate beside ours."""
-    lines = ["| task | system | success | paper's success | T_all (s) | T_single (s) | trials | failures |",
-             "|---|---|---:|---:|---:|---:|---:|---|"]
+    lines = ["| task | system | success | paper's success | T_all (s) | T_single (s) | trials | corrections | errors "
+             "| failures |", "|---|---|---:|---:|---:|---:|---:|---:|---:|---|"]
     for row in rows:
         paper = PAPER_TABLE.get(row["task"], {}).get(row["system"])
         failures = ", ".join(f"{k} {v}" for k, v in sorted(row["failures"].items())) or "–"
         name = (titles or {}).get(row["task"], row["task"])
         lines.append(f"| {name} | {row['system']} | {100 * row['success_rate']:.1f}% | "
                      f"{_cell(paper[0] if paper else None, '.1f')}% | {_cell(row['t_all_s'], '.1f')} | "
-                     f"{_cell(row['t_single_s'], '.2f')} | {row['trials']} | {failures} |")
+                     f"{_cell(row['t_single_s'], '.2f')} | {row['trials']} | {row['corrections']} | {row['errors']} | "
+                     f"{failures} |")
     return "\n".join(lines)
 
 
 def bar_chart(rows: Sequence[dict[str, Any]], path: Path, *, titles: dict[str, str] | None = None) -> Path:
-    """A PNG of success rate per task (both systems, the paper's type-guided rate marked), and T_single."""
+    """A PNG of success rate (the paper's rates marked), T_all and T_single per task, both systems.
+
+    A 0% bar is drawn as an outlined stub labelled "0%", so that it reads as measured, not missing.
+    """
     import matplotlib
 
     matplotlib.use("Agg")
@@ -91,21 +100,33 @@ def bar_chart(rows: Sequence[dict[str, Any]], path: Path, *, titles: dict[str, s
     x = np.arange(len(tasks))
     width = 0.38
     colours = {"type_guided": "#1f5fa8", "retargeting": "#c8782a"}
-    fig, (top, bottom) = plt.subplots(2, 1, figsize=(max(8.0, 1.1 * len(tasks) + 2), 7.5), sharex=True)
+    fig, (top, middle, bottom) = plt.subplots(3, 1, figsize=(max(8.0, 1.1 * len(tasks) + 2), 10.0), sharex=True)
     for k, system in enumerate(SYSTEM_ORDER):
         offset = (k - 0.5) * width
-        success = [100 * by[(t, system)]["success_rate"] if (t, system) in by else 0.0 for t in tasks]
-        single = [by[(t, system)]["t_single_s"] or 0.0 if (t, system) in by else 0.0 for t in tasks]
-        top.bar(x + offset, success, width, label=SYSTEM_LABELS[system], color=colours[system])
-        bottom.bar(x + offset, single, width, label=SYSTEM_LABELS[system], color=colours[system])
-        paper = [PAPER_TABLE.get(t, {}).get(system, (np.nan,))[0] for t in tasks]
-        top.scatter(x + offset, paper, marker="_", s=300, color="black", zorder=3,
-                    label="paper" if k == 0 else None)
+        here = [(i, by[(t, system)]) for i, t in enumerate(tasks) if (t, system) in by]
+        if not here:
+            continue
+        xs = np.array([x[i] + offset for i, _ in here])
+        success = np.array([100 * r["success_rate"] for _, r in here])
+        top.bar(xs, np.maximum(success, 1.5), width, label=SYSTEM_LABELS[system],
+                color=[colours[system] if v > 0 else "white" for v in success], edgecolor=colours[system])
+        for xi, v in zip(xs, success, strict=True):
+            top.text(xi, max(v, 1.5) + 1.5, f"{v:.0f}%", ha="center", va="bottom", fontsize=7)
+        middle.bar(xs, [r["t_all_s"] for _, r in here], width, color=colours[system])
+        single = [r["t_single_s"] for _, r in here]
+        bottom.bar(xs, [v or 0.0 for v in single], width, color=colours[system])
+        for xi, v in zip(xs, single, strict=True):
+            if v is None:
+                bottom.text(xi, 0.2, "–", ha="center", va="bottom", fontsize=8)
+        paper = [PAPER_TABLE.get(tasks[i], {}).get(system, (np.nan,))[0] for i, _ in here]
+        top.scatter(xs, paper, marker="_", s=300, color="black", zorder=3, label="paper" if k == 0 else None)
     top.set_ylabel("success rate (%)")
     top.set_ylim(0, 128)
     top.set_yticks(range(0, 101, 20))
     top.legend(loc="upper center", ncol=3, fontsize=8, frameon=False)
-    top.set_title(f"Teleoperation in simulation: {rows[0]['trials'] if rows else 0} trials per task and system")
+    trials = rows[0]["trials"] if rows else 0
+    top.set_title(f"Teleoperation in simulation: {trials} trials per task and system")
+    middle.set_ylabel(f"T_all (s, all {trials} trials)")
     bottom.set_ylabel("T_single (s, successes only)")
     bottom.set_xticks(x, [(titles or {}).get(t, t) for t in tasks], rotation=25, ha="right")
     fig.tight_layout()

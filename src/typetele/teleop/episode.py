@@ -50,8 +50,9 @@ class EpisodeOutcome:
 def operator_session(sim: SimRig, plan: Plan, library: TypeLibrary, seed: int, *, system: str = "type_guided",
                      retargeting: Mapping[str, HandMapper] | None = None,
                      human_grasps: Mapping[str, Any] | None = None, config: OperatorConfig | None = None,
-                     recorder: Any = None, record_fps: float = 15.0) -> tuple[Session, ScriptedOperator]:
-    """The scripted operator (seeded ``seed``) and a simulated-time session for ``system``.
+                     recorder: Any = None, record_fps: float = 15.0, operator: str = "scripted",
+                     corrections: bool = True) -> tuple[Session, ScriptedOperator]:
+    """An operator (seeded ``seed``) and a simulated-time session for ``system``.
 
     Args:
         sim: the simulated rig, already :meth:`~SimRig.reset` for this episode.
@@ -64,7 +65,11 @@ def operator_session(sim: SimRig, plan: Plan, library: TypeLibrary, seed: int, *
         config: how human the operator is.
         recorder: passed to :class:`Session`.
         record_fps: recording rate, frames per simulated second.
+        operator: which operator model (:data:`typetele.teleop.operators.OPERATORS`).
+        corrections: the operator corrects the plan's types where they are not the task's.
     """
+    from typetele.teleop.operators import make_operator
+
     if system not in SYSTEMS:
         raise TypeteleError(f"unknown teleoperation system {system!r}; choose one of {', '.join(SYSTEMS)}")
     task = sim.task
@@ -75,19 +80,19 @@ def operator_session(sim: SimRig, plan: Plan, library: TypeLibrary, seed: int, *
     baseline = system == "retargeting"
     if baseline and (retargeting is None or human_grasps is None):
         raise TypeteleError("the retargeting system needs its mappers and the operator's human grasps")
-    operator = ScriptedOperator(task.solution(), plan, library, start, seed=seed, config=config,  # type: ignore[attr-defined]
-                                clock=clock, human_grasps=human_grasps if baseline else None)
+    person = make_operator(operator, sim, plan, library, start, seed=seed, config=config, clock=clock,
+                           human_grasps=human_grasps if baseline else None, corrections=corrections)
     if baseline:
         assert retargeting is not None
         for mapper in retargeting.values():
             mapper.reset()
         mappers: Mapping[str, HandMapper] = retargeting
     else:
-        mappers = type_mappers(library, operator.calibration, clock=clock)
-    session = Session(SessionConfig.simulated(record_fps=record_fps), rig=sim.rig, hand_input=operator.hand,
-                      wrist_input=operator.wrist, mappers=mappers, plan=plan, library=library,
-                      command_sources=[operator], recorder=recorder)
-    return session, operator
+        mappers = type_mappers(library, person.calibration, clock=clock)
+    session = Session(SessionConfig.simulated(record_fps=record_fps), rig=sim.rig, hand_input=person.hand,
+                      wrist_input=person.wrist, mappers=mappers, plan=plan, library=library,
+                      command_sources=[person], recorder=recorder)
+    return session, person
 
 
 def run_episode(sim: SimRig, session: Session, operator: ScriptedOperator, *, limit_s: float | None = None,

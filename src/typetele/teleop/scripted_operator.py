@@ -11,7 +11,8 @@ and the retrieved plan, it acts as a person would with a glove and VR controller
 * every phase starts after a reaction delay, and the operator works a little slower
   than the script;
 * it says "next step" when the task moves on to a new object, and "switch <side> to
-  <type name>" when the plan's type is not the one the solution uses;
+  <type name>" (a correction of the retrieved plan) when the plan's type is not the
+  one the solution uses; without ``corrections`` it runs the plan as retrieved;
 * a hand the solution never closes rests out of the glove's tracking: its frames
   mark it missing, and its robot hand holds its start posture.
 
@@ -121,15 +122,17 @@ class ScriptedOperator:
         clock: the session clock, s.
         human_grasps: type id -> (5,) the human flexion a person uses on that type's object
             (see the module docstring); ``None`` aims the interpolation mapper's closures.
+        corrections: say "switch ..." where the plan's type is not the solution's.
     """
 
     def __init__(self, phases: Sequence[object], plan: Plan, library: TypeLibrary, start: Mapping[str, Pose], *,
                  seed: int = 0, config: OperatorConfig | None = None, clock: Clock | None = None,
-                 human_grasps: Mapping[str, Sequence[float]] | None = None) -> None:
+                 human_grasps: Mapping[str, Sequence[float]] | None = None, corrections: bool = True) -> None:
         import time
 
         self.config = config or OperatorConfig()
         self.library, self.plan, self.seed = library, plan, seed
+        self.corrections = corrections
         self.human_grasps = None if human_grasps is None else {
             k: np.clip(np.asarray(v, dtype=np.float64), 0.0, 1.0) for k, v in human_grasps.items()}
         self.clock = clock or time.monotonic
@@ -215,7 +218,7 @@ class ScriptedOperator:
                     believed.update({s: x for s in SIDES if (x := self.plan.steps[step].type_for(s)) is not None})
                 first_event = False
                 for side, type_id in wanted.items():
-                    if believed[side] != type_id:
+                    if believed[side] != type_id and self.corrections:
                         kind = self.library.get(type_id)
                         said.append(SaidCommand(t, f"switch {side} to {kind.name.lower()}"))
                         for s in (SIDES if kind.bimanual else (side,)):
@@ -292,6 +295,10 @@ class ScriptedOperator:
             poses[side] = Pose(pose.pos + tremor, pose.quat)
         return WristFrame(left=poses["left"], right=poses["right"], buttons={s: Buttons(grip=1.0) for s in SIDES},
                           timestamp=t if stamp is None else stamp)
+
+    def corrections_said(self) -> int:
+        """How many corrections ("switch ...") the operator has said so far."""
+        return sum(1 for c in self.commands[: self._said] if c.text.startswith("switch "))
 
     def poll_commands(self) -> list[str]:
         """What the operator has said since the last call (nothing before ``start()``)."""
