@@ -9,7 +9,7 @@ import pytest
 from typetele.errors import UnknownNameError
 from typetele.retrieval.plan import build_plan
 from typetele.teleop.operators import OPERATORS, make_operator
-from typetele.teleop.practised_operator import CLOSE_RATE, PractisedOperator, RobotView
+from typetele.teleop.practised_operator import CLOSE_RATE, MAX_RETRIES, PractisedOperator, RobotView
 from typetele.teleop.scripted_operator import OperatorConfig, ScriptedOperator
 
 from .test_scripted_operator import START, collect_store
@@ -19,6 +19,9 @@ SCENE = """
   <worldbody>
     <geom name="table" type="box" size="1 1 0.01" pos="0 0 -0.01"/>
     <body name="ball" pos="0 0 0.1"><freejoint/><geom type="sphere" size="0.03" mass="0.05"/></body>
+    <body name="right/hand_palm" pos="0.3 0 0.3" mocap="true">
+      <geom type="sphere" size="0.01" contype="0" conaffinity="0"/>
+    </body>
     <body name="right/hand_if_ds" pos="0.2 0 0.1">
       <joint name="slide" type="slide" axis="1 0 0"/><geom type="sphere" size="0.01" mass="0.01"/>
     </body>
@@ -123,3 +126,53 @@ def test_the_practised_hand_shapes_itself_and_closes_on_until_it_sees_contact(li
     assert op.flexion("right", t)[others] == pytest.approx(np.minimum(op.closure_paths["right"](t)[others] + gain, 1))
     t = grasp.until + 0.1
     assert op.flexion("right", t) == pytest.approx(op.closure_paths["right"](t))
+
+
+def practised(library, scene, clock):
+    plan = build_plan("grasp", "test", [("doll", None, "soft_object_grasp")], library)
+    return PractisedOperator(grasp_phases(), plan, library, START, view=RobotView(*scene), seed=2,
+                             clock=lambda: clock["t"])
+
+
+def test_a_grasp_that_lifts_nothing_is_retried_aimed_after_the_object(library, scene):
+    model, data = scene
+    clock = {"t": 0.0}
+    op = practised(library, scene, clock)
+    (lift,) = op._lifts
+    assert op.duration_s == pytest.approx(op.script_s + lift.check_at - lift.approach_start)  # time for one retry
+    op.start()
+    data.qpos[0] += 0.05  # the ball was pushed 5 cm along x and lies where it came to rest
+    mujoco.mj_forward(model, data)
+    clock["t"] = lift.check_at - 0.01
+    assert op.elapsed() == pytest.approx(lift.check_at - 0.01) and op.retries == []
+    clock["t"] = lift.check_at + 0.01
+    assert op.elapsed() == pytest.approx(lift.approach_start)  # back to where the approach started
+    assert [side for _, side in op.retries] == ["right"]
+    during = (lift.approach_start + lift.check_at) / 2
+    aimed = op.wrist_frame(during).right.pos - super(PractisedOperator, op).wrist_frame(during).right.pos
+    np.testing.assert_allclose(aimed, [0.05, 0.0, 0.0], atol=1e-9)
+    later = lift.check_at + 2.0  # the aim has faded: the script's own targets again
+    scripted_pos = super(PractisedOperator, op).wrist_frame(later).right.pos
+    np.testing.assert_allclose(op.wrist_frame(later).right.pos, scripted_pos)
+    for retry in range(2, MAX_RETRIES + 2):  # it keeps failing: retried up to MAX_RETRIES, then it goes on
+        clock["t"] += lift.check_at - lift.approach_start
+        op.elapsed()
+        assert len(op.retries) == min(retry, MAX_RETRIES)
+    assert not op.done()
+    clock["t"] += op.script_s
+    assert op.done()
+
+
+def test_a_grasp_that_holds_the_object_up_is_not_retried(library, scene):
+    model, data = scene
+    clock = {"t": 0.0}
+    op = practised(library, scene, clock)
+    (lift,) = op._lifts
+    op.start()
+    data.qpos[2] += 0.05  # the ball 5 cm up ...
+    data.qpos[model.joint("slide").qposadr[0]] = -0.165
+    model.body("right/hand_if_ds").pos[2] += 0.05  # ... with the index fingertip on it
+    mujoco.mj_forward(model, data)
+    assert op.view.holds("right")
+    clock["t"] = lift.check_at + 0.01
+    assert op.elapsed() == pytest.approx(lift.check_at + 0.01) and op.retries == []

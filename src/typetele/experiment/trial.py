@@ -51,6 +51,7 @@ class TrialResult:
         duration_s: time the trial took: to the success, else to the operator's end (or the error).
         failure: why it failed (``None`` on success and on an error).
         corrections: type corrections ("switch ...") the operator said.
+        retries: grasps the operator tried again (the practised operator).
         error: what broke, ``"<exception type>: <message>"`` (``None`` when the trial ran).
     """
 
@@ -62,6 +63,7 @@ class TrialResult:
     wall_s: float
     failure: Diagnosis | None = None
     corrections: int = 0
+    retries: int = 0
     error: str | None = None
 
     def as_dict(self) -> dict[str, Any]:
@@ -163,5 +165,5 @@ def _run(context: TrialContext, spec: TrialSpec, sim: Any, state: dict[str, Any]
     result = TrialResult(task=spec.task, system=spec.system, seed=spec.seed, success=outcome.success,
                          duration_s=round(float(duration), 3), wall_s=round(time.perf_counter() - wall, 2),
                          failure=None if outcome.success else observer.diagnose(outcome.duration_s),
-                         corrections=operator.corrections_said())
+                         corrections=operator.corrections_said(), retries=len(getattr(operator, "retries", ())))
     return result, image

@@ -14,10 +14,18 @@ same way under both systems:
   closing, at a person's pace, until contact is seen (or the finger is fully
   closed); a finger that touches stops there.
 
+* when a grasp is followed by a lift, it checks at the lift's end that the hand holds
+  an object off its rest; if not, it retries: it backs off to where it started its
+  approach, with the hand shaped as it was there, and approaches again, aiming its
+  wrist by how far the object it went for has moved (at most :data:`MAX_AIM_M`), up to
+  :data:`MAX_RETRIES` times per grasp. The rest of its script then follows late, so a
+  retry costs the time it takes; the operator's time budget allows one full retry of
+  its longest grasp (the episode's own limit still applies).
+
 Under the retargeting baseline a human finger drives the robot finger of the same
 name; under the type-guided system, the robot fingers the type's role gives it.
-What it sees is the simulation's contacts (a person sees the robot's fingers on the
-object). It does not yet move its wrist to correct a grasp or retry a lost one.
+What it sees is the simulation's state (a person sees the robot's fingers on the
+object and the object rise or stay).
 """
 
 from __future__ import annotations
@@ -30,6 +38,8 @@ import numpy as np
 import numpy.typing as npt
 
 from typetele.devices.hand_input import N_FINGERS
+from typetele.devices.robot import Pose
+from typetele.devices.wrist_input import WristFrame
 from typetele.library import TypeLibrary
 from typetele.library.schema import FIXED
 from typetele.robots.fingers import FINGERS, SIDES
@@ -37,6 +47,11 @@ from typetele.teleop.scripted_operator import ScriptedOperator
 
 FloatArray = npt.NDArray[np.float64]
 CLOSE_RATE = 0.5  # human flexion per second a finger keeps closing by while it sees no contact
+MAX_RETRIES = 2  # retries of one grasp
+LIFT_M = 0.03  # a wrist move this much up right after a grasp is a lift
+HELD_M = 0.02  # an object this far above its rest while the hand touches it is held
+MAX_AIM_M = 0.1  # the farthest a retry re-aims the wrist after the object
+AIM_FADE_S = 1.0  # after the lift, the re-aimed wrist returns to the script's targets over this long
 _LEAP_FINGER_PREFIX = {"th": "thumb", "if": "index", "mf": "middle", "rf": "ring", "lf": "little"}
 
 
@@ -52,6 +67,9 @@ class RobotView:
         names = [model.body(b).name for b in range(model.nbody)]
         robot = np.array([n.startswith(tuple(f"{s}/" for s in SIDES)) for n in names])
         self._object = (model.body_weldid != 0) & ~robot
+        self._hand = np.array([next((i for i, s in enumerate(SIDES) if n.startswith(f"{s}/hand_")), -1)
+                               for n in names])
+        self._rest = data.xpos.copy()  # where everything was when the operator first looked
         self._finger: dict[int, tuple[str, str]] = {}
         for b, name in enumerate(names):
             side, _, rest = name.partition("/hand_")
@@ -72,6 +90,37 @@ class RobotView:
                     out[side].add(finger)
         return out
 
+    def touched_objects(self, side: str) -> list[int]:
+        """Bodies of the task's objects any link of ``side``'s hand touches now."""
+        contacts = self.data.contact[: self.data.ncon]
+        b1 = self.model.geom_bodyid[contacts.geom1]
+        b2 = self.model.geom_bodyid[contacts.geom2]
+        hand = SIDES.index(side)  # type: ignore[arg-type]
+        touched = np.concatenate([b2[self._hand[b1] == hand], b1[self._hand[b2] == hand]])
+        return sorted({int(b) for b in touched if self._object[b]})
+
+    def holds(self, side: str) -> bool:
+        """Whether ``side``'s hand touches an object that is at least :data:`HELD_M` above its rest."""
+        return any(self.data.xpos[b][2] - self._rest[b][2] > HELD_M for b in self.touched_objects(side))
+
+    def target_shift(self, side: str) -> FloatArray:
+        """(3,) m how far (horizontally) the object the hand went for has moved since the start, at most MAX_AIM_M.
+
+        That object is one the hand touches, else the one nearest its palm.
+        """
+        candidates = self.touched_objects(side)
+        if not candidates:
+            palm = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_BODY, f"{side}/hand_palm")
+            objects = np.flatnonzero(self._object)
+            if palm < 0 or objects.size == 0:
+                return np.zeros(3)
+            gaps = np.linalg.norm(self.data.xpos[objects] - self.data.xpos[palm], axis=1)
+            candidates = [int(objects[np.argmin(gaps)])]
+        shift = self.data.xpos[candidates[0]] - self._rest[candidates[0]]
+        shift[2] = 0.0
+        size = float(np.linalg.norm(shift))
+        return shift if size <= MAX_AIM_M else shift * (MAX_AIM_M / size)
+
 
 @dataclass
 class _Closing:
@@ -88,6 +137,19 @@ class _Closing:
     watch_end: float
     until: float
     drives: dict[int, tuple[str, ...]]  # human finger index -> the robot fingers it drives
+    phase: int = 0  # index of the grasp's phase
+
+
+@dataclass
+class _Lift:
+    """A grasp followed by a lift: where a retry goes back to and when the object must be up (script s)."""
+
+    side: str
+    approach_start: float
+    check_at: float
+    release: float
+    attempts: int = 0
+    checked: int = -1  # the attempt last checked
 
 
 class PractisedOperator(ScriptedOperator):
@@ -104,6 +166,70 @@ class PractisedOperator(ScriptedOperator):
         self._closings = self._find_closings(list(phases))
         self._extra = {s: np.zeros(N_FINGERS) for s in SIDES}
         self._last_t: dict[str, float] = {}
+        self._lifts = self._find_lifts(list(phases))
+        self._offset = 0.0  # s the script runs behind the clock (retries)
+        self._aim: dict[str, tuple[FloatArray, float, float]] = {}  # side -> (shift (3,) m, from, to script s)
+        self.retries: list[tuple[float, str]] = []  # (s since the start, side) of each retry
+        self.script_s = self.duration_s
+        longest = max((lift.check_at - lift.approach_start for lift in self._lifts), default=0.0)
+        self.duration_s = self.script_s + longest
+
+    def _find_lifts(self, phases: list[object]) -> list[_Lift]:
+        """The grasps that a lift of the same hand follows, with the approach a retry goes back to."""
+        lifts = []
+        for grasp in self._closings:
+            side = grasp.side
+            before = [k for k in range(grasp.phase) if side in phases[k].wrist]  # type: ignore[attr-defined]
+            after = [k for k in range(grasp.phase + 1, len(phases)) if side in phases[k].wrist]  # type: ignore[attr-defined]
+            if not before or not after:
+                continue
+            rise = phases[after[0]].wrist[side].pos[2] - phases[before[-1]].wrist[side].pos[2]  # type: ignore[attr-defined]
+            if rise > LIFT_M and self.phase_times[after[0]][2] <= grasp.until:
+                lifts.append(_Lift(side, self.phase_times[before[-1]][1], self.phase_times[after[0]][2], grasp.until))
+        return lifts
+
+    # ------------------------------------------------------------ the script's clock, with retries
+    def elapsed(self) -> float | None:
+        """s into the script (behind the clock by the retries so far), or ``None`` before ``start()``."""
+        real = super().elapsed()
+        if real is None:
+            return None
+        self._look(real)
+        return real - self._offset
+
+    def done(self) -> bool:
+        elapsed = self.elapsed()
+        return elapsed is not None and elapsed >= self.script_s
+
+    def _look(self, real: float) -> None:
+        """At each lift's end, check the hand holds something up; if not, go back and try again."""
+        script = real - self._offset
+        for lift in self._lifts:
+            if script < lift.check_at or lift.checked == lift.attempts:
+                continue
+            lift.checked = lift.attempts
+            if self.view.holds(lift.side) or lift.attempts >= MAX_RETRIES:
+                continue
+            lift.attempts += 1
+            self._aim[lift.side] = (self.view.target_shift(lift.side), lift.approach_start, lift.check_at)
+            self._offset += script - lift.approach_start
+            self.retries.append((real, lift.side))
+            return
+
+    def wrist_frame(self, t: float, stamp: float | None = None) -> WristFrame:
+        """Both wrists ``t`` s into the script, a retry's wrist aimed after the object it went for.
+
+        The aim holds from the approach to the lift's end, then fades out over :data:`AIM_FADE_S`
+        (the script's later targets, such as where to put the object, are where they were).
+        """
+        frame = super().wrist_frame(t, stamp)
+        poses = {s: frame.pose(s) for s in SIDES}
+        for side, (shift, start, lifted) in self._aim.items():
+            pose = poses[side]
+            weight = 1.0 if start <= t < lifted else max(0.0, 1.0 - (t - lifted) / AIM_FADE_S) if t >= lifted else 0.0
+            if pose is not None and weight > 0:
+                poses[side] = Pose(pose.pos + weight * shift, pose.quat)
+        return WristFrame(left=poses["left"], right=poses["right"], buttons=frame.buttons, timestamp=frame.timestamp)
 
     def _drives(self, side: str, type_id: str) -> dict[int, tuple[str, ...]]:
         """Human finger -> the robot fingers it moves (by role under the type-guided system, by name otherwise)."""
@@ -125,7 +251,7 @@ class PractisedOperator(ScriptedOperator):
     def _find_closings(self, phases: list[object]) -> list[_Closing]:
         out: list[_Closing] = []
         closure = {s: 0.0 for s in SIDES}
-        for phase, (_, start, end) in zip(phases, self.phase_times, strict=True):
+        for index, (phase, (_, start, end)) in enumerate(zip(phases, self.phase_times, strict=True)):
             for side, goal in phase.hand.items():  # type: ignore[attr-defined]
                 for previous in out:
                     if previous.side == side and previous.until == np.inf:
@@ -133,7 +259,7 @@ class PractisedOperator(ScriptedOperator):
                 level = max([float(goal.closure), *map(float, (getattr(goal, "fingers", {}) or {}).values())])
                 if level > closure[side] + 1e-6 and side not in phase.wrist:  # type: ignore[attr-defined]
                     out.append(_Closing(side, start, start + self.config.close_fraction * (end - start), end,
-                                        np.inf, self._drives(side, goal.type_id)))
+                                        np.inf, self._drives(side, goal.type_id), index))
                 closure[side] = level
         return out
 
