@@ -14,6 +14,7 @@ from typetele.cli.dataset_cmds import app as dataset_app
 from typetele.cli.demo_cmds import demo
 from typetele.cli.mapping_cmds import calibrate, map_hands
 from typetele.cli.retrieval_cmds import retrieve
+from typetele.cli.teleop_cmds import teleop, voice
 
 app = typer.Typer(
     name="typetele",
@@ -29,6 +30,8 @@ app.command("calibrate")(calibrate)
 app.command("map")(map_hands)
 app.command("retrieve")(retrieve)
 app.command("demo")(demo)
+app.command("teleop")(teleop)
+app.command("voice")(voice)
 
 
 def _version(value: bool) -> None:

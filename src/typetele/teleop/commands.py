@@ -18,9 +18,10 @@ from typing import Literal, Protocol
 from typetele.errors import TypeteleError, UnknownNameError
 from typetele.voice.grammar import CommandGrammar, normalise
 
-Kind = Literal["switch", "next", "previous", "stop", "resume", "task", "record_start", "record_stop", "record_toggle"]
+Kind = Literal["switch", "next", "previous", "stop", "resume", "task", "record_start", "record_stop", "record_toggle",
+               "record_discard"]
 KINDS: tuple[str, ...] = ("switch", "next", "previous", "stop", "resume", "task", "record_start", "record_stop",
-                          "record_toggle")
+                          "record_toggle", "record_discard")
 
 #: Keys of the operator's console and the command text each one stands for.
 KEY_BINDINGS: Mapping[str, str] = {
@@ -39,6 +40,10 @@ _SESSION_WORDS: dict[str, Kind] = {
     "stop recording": "record_stop",
     "end recording": "record_stop",
     "toggle recording": "record_toggle",
+    "discard": "record_discard",
+    "discard recording": "record_discard",
+    "discard episode": "record_discard",
+    "discard the episode": "record_discard",
     "resume": "resume",
     "release stop": "resume",
     "release emergency stop": "resume",

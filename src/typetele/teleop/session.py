@@ -363,6 +363,8 @@ class Session:
                 self.stop_recording()
             elif command.kind == "record_toggle":
                 self.stop_recording() if self.recording else self.start_recording()
+            elif command.kind == "record_discard":
+                self.stop_recording(keep=False)
             elif command.kind == "task":
                 self._plan_task(command.text)
         except TypeteleError as exc:

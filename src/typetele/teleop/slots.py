@@ -91,6 +91,10 @@ class DeviceThread(Generic[T]):
         key: what identifies a sample (default: its ``timestamp`` attribute if any).
         clock: the owner's clock, s (the slot's receive times are on it).
         sleep: how the thread waits between polls (wall time; injectable).
+
+    Attributes:
+        on_sample: called (on the polling thread) right after each new sample went into
+            the slot; a live loop sets it to wake up as soon as a sample arrives.
     """
 
     def __init__(
@@ -119,6 +123,7 @@ class DeviceThread(Generic[T]):
         self._last_key: object = None
         self._last_new: float | None = None
         self.error: BaseException | None = None
+        self.on_sample: Callable[[], None] | None = None
 
     # ------------------------------------------------------------ polling
     def poll(self) -> bool:
@@ -139,6 +144,8 @@ class DeviceThread(Generic[T]):
         now = self.clock()
         self._last_new = now
         self.slot.put(value, now)
+        if self.on_sample is not None:
+            self.on_sample()
         return True
 
     def _run(self) -> None:

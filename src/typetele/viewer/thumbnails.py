@@ -1,0 +1,81 @@
+"""Stretch | contract pictures of a type on one hand, rendered on a worker thread and kept.
+
+The console asks :meth:`Thumbnails.get` on every update; the first ask queues a
+render (the library's :func:`~typetele.library.render.render_postures`, offscreen,
+on the worker's own GL context) and returns ``None`` until it is done.
+"""
+
+from __future__ import annotations
+
+import queue
+import threading
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+
+Image = npt.NDArray[np.uint8]
+
+
+class Thumbnails:
+    """A cache of (H, 2W, 3) uint8 images keyed by (type id, side), filled by one worker thread.
+
+    Args:
+        library: the type library.
+        size: each half's width and height, px.
+        hand_for_side: side -> hand model name.
+    """
+
+    def __init__(self, library: Any, *, size: int = 160,
+                 hand_for_side: dict[str, str] | None = None) -> None:
+        self.library = library
+        self.size = size
+        self.hand_for_side = hand_for_side or {"left": "leap_left", "right": "leap_right"}
+        self._images: dict[tuple[str, str], Image | None] = {}
+        self._queue: queue.Queue[tuple[str, str] | None] = queue.Queue()
+        self._lock = threading.Lock()
+        self._thread: threading.Thread | None = None
+        self.errors: dict[tuple[str, str], str] = {}
+
+    def start(self) -> None:
+        if self._thread is None:
+            self._thread = threading.Thread(target=self._run, name="console-thumbnails", daemon=True)
+            self._thread.start()
+
+    def stop(self, timeout_s: float = 5.0) -> None:
+        if self._thread is not None:
+            self._queue.put(None)
+            self._thread.join(timeout_s)
+            self._thread = None
+
+    def get(self, type_id: str, side: str) -> Image | None:
+        """The picture if rendered, else ``None`` (and a render is queued once)."""
+        key = (type_id, side)
+        with self._lock:
+            if key in self._images:
+                return self._images[key]
+            self._images[key] = None
+        self._queue.put(key)
+        return None
+
+    def render(self, type_id: str, side: str) -> Image:
+        """Render now, on the calling thread: stretch on the left, contract on the right."""
+        from typetele.library.render import render_postures
+
+        kind = self.library.get(type_id)
+        hand = self.hand_for_side[side]
+        role = kind.hand_roles.get(side) if kind.bimanual else None
+        vectors = self.library.vectors(type_id, hand, role)
+        stretch, contract = render_postures(hand, [vectors.stretch, vectors.contract], kind, role,
+                                            width=self.size, height=self.size)
+        return np.concatenate([stretch, contract], axis=1)
+
+    def _run(self) -> None:
+        while (key := self._queue.get()) is not None:
+            try:
+                image = self.render(*key)
+            except Exception as exc:  # a type that cannot be drawn shows no picture; the console goes on
+                self.errors[key] = f"{type(exc).__name__}: {exc}"
+                continue
+            with self._lock:
+                self._images[key] = image
