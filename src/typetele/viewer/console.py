@@ -123,6 +123,7 @@ class OperatorConsole:
         self._shown: dict[str, Any] = {}
         self._ranked: dict[str, list[str]] = {}
         self._rank_key: tuple[Any, ...] | None = None
+        self.ranking_final = threading.Event()  # set once the current step's ranking is the embedding's
         self._bodies: dict[int, Any] = {}
         self._sent_poses: dict[int, npt.NDArray[np.float64]] = {}
         self._rates: dict[str, tuple[float, int]] = {}
@@ -404,10 +405,12 @@ class OperatorConsole:
         """Rank at once by category, then by the embedding (which may take seconds to load the first time)."""
         from typetele.viewer.ranking import TypeRanker
 
+        self.ranking_final.clear()
         step = plan.steps[index]
         for ranker in (TypeRanker(self.library, index=False), self.ranker):
             self._ranked = {side: ranker.rank(step.description, step.type_for(side), limit=SWITCH_BUTTONS + 1)
                             for side in self._hands}
+        self.ranking_final.set()
 
     def _update_cloud(self) -> None:
         device = self.session.camera_device
