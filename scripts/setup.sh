@@ -5,7 +5,7 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 
 PYTHON=${PYTHON:-python3}
-APT_PACKAGES=(libegl1 libgl1 libgles2 libosmesa6 ffmpeg espeak-ng)
+APT_PACKAGES=(libegl1 libgl1 libgles2 libosmesa6 ffmpeg espeak-ng chromium)
 
 need_apt=()
 for pkg in "${APT_PACKAGES[@]}"; do

@@ -118,6 +118,21 @@ def latency(
     _report(result, json_output, number_format=".4g")
 
 
+@app.command("live")
+@wrap_errors
+def live(
+    seconds: float = typer.Option(20.0, help="Seconds measured per mode (after a warm-up)."),
+    modes: str = typer.Option("none,console,browser", help="Comma-separated: none, console, browser."),
+    json_output: bool = typer.Option(False, "--json", help="End with one JSON line of the figures."),
+) -> None:
+    """A live session in real time: glove sample to hand command, loop tick and jitter, the console's rate and cost."""
+    from typetele.bench.live import run_live_bench
+
+    result = run_live_bench(seconds=seconds, modes=tuple(m.strip() for m in modes.split(",") if m.strip()),
+                            log=lambda text: typer.echo(text, err=True))
+    _report(result, json_output)
+
+
 @app.command("teleop")
 @wrap_errors
 def teleop(

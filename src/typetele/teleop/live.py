@@ -418,28 +418,19 @@ def percentiles_ms(values: Any) -> dict[str, float]:
             "max": round(float(a.max()), 3)}
 
 
-def _plan(prep: Prepared, log: Callable[[str], None]) -> tuple[Any, Any]:
-    """The plan to start on and the planner for new tasks (the retriever loads on first use)."""
+def _plan(prep: Prepared, helper: Any, log: Callable[[str], None]) -> tuple[Any, Any]:
+    """The plan to start on, and the planner for new tasks (both retrieve in the helper process)."""
     from typetele.retrieval.plan import build_plan
 
     config, library = prep.config, prep.library
-    holder: dict[str, Any] = {}
-
-    def retriever() -> Any:
-        if "r" not in holder:
-            from typetele.retrieval.backends import make_retriever
-
-            holder["r"] = make_retriever(config.backend, library).load()
-        return holder["r"]
-
     if prep.task_command:
         log(f"retrieving the plan for {prep.task_command!r} ({config.backend} backend)")
-        plan = retriever().retrieve(prep.task_command)
+        plan = helper.plan(prep.task_command, library)
     else:
         left = config.type_left or DEFAULT_TYPE
         right = config.type_right or (left if library.get(left).bimanual else DEFAULT_TYPE)
         plan = build_plan("teleoperate", "manual", [("teleoperate", left, right)], library)
-    return plan, (lambda text: retriever().retrieve(text))
+    return plan, (lambda text: helper.plan(text, library))
 
 
 def run_live(prep: Prepared, *, log: Callable[[str], None] = print,
@@ -454,23 +445,27 @@ def run_live(prep: Prepared, *, log: Callable[[str], None] = print,
         console_options: extra keyword arguments of :class:`~typetele.viewer.console.OperatorConsole`.
     """
     from typetele.sim.tasks import make_task
+    from typetele.teleop.helper_process import HelperProcess
     from typetele.teleop.live_devices import StreamingSyntheticHand
     from typetele.teleop.live_sim import LiveSim
     from typetele.teleop.session import type_mappers
 
     config, library = prep.config, prep.library
+    helper = HelperProcess(backend=config.backend)
+    helper.start()  # warms up while the robot is built
     clock = time.perf_counter
     need_camera = config.record is not None or config.console
     camera_hz = max(config.record_fps if config.record is not None else 0.0, CONSOLE_CLOUD_HZ if config.console
                     else 0.0)
-    log(f"building the simulated robot{' in the ' + prep.scene + ' scene' if prep.scene else ''}")
-    live = LiveSim(make_task(prep.scene) if prep.scene else None, seed=config.seed, camera=need_camera,
-                   width=config.width, height=config.height, camera_hz=max(camera_hz, 1.0))
-    resources: list[Callable[[], None]] = [live.close]
+    resources: list[Callable[[], None]] = [helper.stop]
     session: LiveSession | None = None
     console = viewer = voice = recorder = writer = None
     previous_handler: Any = None
     try:
+        log(f"building the simulated robot{' in the ' + prep.scene + ' scene' if prep.scene else ''}")
+        live = LiveSim(make_task(prep.scene) if prep.scene else None, seed=config.seed, camera=need_camera,
+                       width=config.width, height=config.height, camera_hz=max(camera_hz, 1.0))
+        resources.append(live.close)
         home = {s: live.rig.world_T_palm(s) for s in SIDES}
         hand = _hand_input(prep, clock)
         wrist = _wrist_input(prep, home, clock)
@@ -478,7 +473,7 @@ def run_live(prep: Prepared, *, log: Callable[[str], None] = print,
         if calibration is None:
             assert isinstance(hand, StreamingSyntheticHand)
             calibration = hand.calibration()
-        plan, planner = _plan(prep, log)
+        plan, planner = _plan(prep, helper, log)
         mappers = type_mappers(library, calibration, clock=clock, sides=[s for s in SIDES if s in calibration.sides])
         recorder_factory = None
         if config.record is not None:
@@ -510,7 +505,8 @@ def run_live(prep: Prepared, *, log: Callable[[str], None] = print,
         if config.console:
             from typetele.viewer.console import OperatorConsole
 
-            console = OperatorConsole(session, live, library, port=config.console_port, **(console_options or {}))
+            console = OperatorConsole(session, live, library, port=config.console_port, helper=helper,
+                                      **(console_options or {}))
             console.start()
             resources.append(console.stop)
             log(f"console: {console.url}")

@@ -27,6 +27,7 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
+from typetele.errors import TypeteleError
 from typetele.robots.fingers import FINGERS
 from typetele.teleop.commands import Command
 from typetele.viewer.gate import TokenGate, new_token
@@ -93,15 +94,15 @@ class OperatorConsole:
         update_hz: refresh rate of the panels (ratios, status), Hz.
         pose_hz: refresh rate of the robot's body poses, Hz (each moved body is one message).
         cloud_hz: point-cloud refresh rate, Hz.
-        ranker: ranks types for a step (default: :class:`~typetele.viewer.ranking.TypeRanker`).
-        thumbnails: render stretch | contract pictures of the current types.
+        helper: a running :class:`~typetele.teleop.helper_process.HelperProcess` that ranks types by the
+            embedding and renders the pictures (without one: ranking by category, pictures rendered here).
+        thumbnails: show stretch | contract pictures of the current types.
         mesh_resolution: grid of the mesh simplification, m.
     """
 
     def __init__(self, session: Any, live: Any, library: Any, *, host: str = "127.0.0.1", port: int = 8080,
-                 token: str | None = None, update_hz: float = 30.0, pose_hz: float = 15.0, cloud_hz: float = 4.0,
-                 ranker: Any = None, thumbnails: bool = True, mesh_resolution: float = MESH_RESOLUTION) -> None:
-        from typetele.viewer.ranking import TypeRanker
+                 token: str | None = None, update_hz: float = 30.0, pose_hz: float = 10.0, cloud_hz: float = 4.0,
+                 helper: Any = None, thumbnails: bool = True, mesh_resolution: float = MESH_RESOLUTION) -> None:
         from typetele.viewer.thumbnails import Thumbnails
 
         self.session, self.live, self.library = session, live, library
@@ -109,8 +110,10 @@ class OperatorConsole:
         self.update_period = 1.0 / update_hz
         self.pose_period = 1.0 / pose_hz
         self.cloud_period = 1.0 / cloud_hz
-        self.ranker = ranker or TypeRanker(library)
-        self.thumbnails = Thumbnails(library) if thumbnails else None
+        self.helper = helper
+        self.thumbnails = None
+        if thumbnails:
+            self.thumbnails = Thumbnails(library, render=helper.thumbnail if helper is not None else None)
         self.mesh_resolution = mesh_resolution
         self.server: Any = None
         self.gate: TokenGate | None = None
@@ -402,14 +405,20 @@ class OperatorConsole:
         return float(self._shown.get(f"rate.{name}", 0.0))
 
     def _rank(self, plan: Any, index: int) -> None:
-        """Rank at once by category, then by the embedding (which may take seconds to load the first time)."""
+        """Rank at once by category, then by the helper's embedding (its first ranking loads the model)."""
         from typetele.viewer.ranking import TypeRanker
 
         self.ranking_final.clear()
         step = plan.steps[index]
-        for ranker in (TypeRanker(self.library, index=False), self.ranker):
-            self._ranked = {side: ranker.rank(step.description, step.type_for(side), limit=SWITCH_BUTTONS + 1)
-                            for side in self._hands}
+        quick = TypeRanker(self.library, index=False)
+        self._ranked = {side: quick.rank(step.description, step.type_for(side), limit=SWITCH_BUTTONS + 1)
+                        for side in self._hands}
+        if self.helper is not None:
+            try:
+                self._ranked = {side: self.helper.rank(step.description, step.type_for(side), SWITCH_BUTTONS + 1)
+                                for side in self._hands}
+            except TypeteleError as exc:
+                self.session.notice("console", f"types ranked by category only: {exc}")
         self.ranking_final.set()
 
     def _update_cloud(self) -> None:

@@ -3,7 +3,9 @@
 The step's own type comes first; the others follow by how well their purposes match
 the step's description in the offline retriever's sentence embedding (the same
 model and type texts that retrieval scores with). Without the embedding model, the
-rest keep the library's order, types of the step's category first.
+rest keep the library's order, types of the step's category first. A live session
+ranks in its helper process (:mod:`typetele.teleop.helper_process`), where loading
+the model cannot stall the control loop.
 """
 
 from __future__ import annotations

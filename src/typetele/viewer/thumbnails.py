@@ -1,14 +1,17 @@
 """Stretch | contract pictures of a type on one hand, rendered on a worker thread and kept.
 
 The console asks :meth:`Thumbnails.get` on every update; the first ask queues a
-render (the library's :func:`~typetele.library.render.render_postures`, offscreen,
-on the worker's own GL context) and returns ``None`` until it is done.
+render and returns ``None`` until it is done. The render is the library's
+:func:`~typetele.library.render.render_postures` (offscreen, on the worker's own GL
+context), or any ``render(type_id, side, size)`` given, such as the live session's
+helper process (compiling a posture scene holds the interpreter lock for a second).
 """
 
 from __future__ import annotations
 
 import queue
 import threading
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -24,11 +27,13 @@ class Thumbnails:
         library: the type library.
         size: each half's width and height, px.
         hand_for_side: side -> hand model name.
+        render: ``render(type_id, side, size) -> image`` used by the worker (default: :meth:`render`).
     """
 
-    def __init__(self, library: Any, *, size: int = 160,
-                 hand_for_side: dict[str, str] | None = None) -> None:
+    def __init__(self, library: Any, *, size: int = 160, hand_for_side: dict[str, str] | None = None,
+                 render: Callable[[str, str, int], Image] | None = None) -> None:
         self.library = library
+        self._render = render
         self.size = size
         self.hand_for_side = hand_for_side or {"left": "leap_left", "right": "leap_right"}
         self._images: dict[tuple[str, str], Image | None] = {}
@@ -42,7 +47,8 @@ class Thumbnails:
             self._thread = threading.Thread(target=self._run, name="console-thumbnails", daemon=True)
             self._thread.start()
 
-    def stop(self, timeout_s: float = 5.0) -> None:
+    def stop(self, timeout_s: float = 1.0) -> None:
+        """End the worker after its current render (a daemon: a render that hangs does not hold the exit)."""
         if self._thread is not None:
             self._queue.put(None)
             self._thread.join(timeout_s)
@@ -73,7 +79,7 @@ class Thumbnails:
     def _run(self) -> None:
         while (key := self._queue.get()) is not None:
             try:
-                image = self.render(*key)
+                image = self._render(*key, self.size) if self._render is not None else self.render(*key)
             except Exception as exc:  # a type that cannot be drawn shows no picture; the console goes on
                 self.errors[key] = f"{type(exc).__name__}: {exc}"
                 continue
