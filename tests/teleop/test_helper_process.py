@@ -28,7 +28,7 @@ def test_it_answers_and_reports_a_bad_request(helper, library):
 def test_a_dead_helper_is_an_error_not_a_hang(helper):
     assert helper.call("ping") == "pong"
     helper._process.kill()
-    helper._process.join(5)
+    helper._process.wait(5)
     with pytest.raises(HelperError, match=r"not running|died"):
         helper.call("ping")
 

@@ -6,6 +6,8 @@ clock) and measures, over ``seconds`` after a warm-up:
 
 - ``hand_latency_ms``: a glove sample's age when the hand command carrying it has
   gone to the hand driver (polling, waking the loop, mapping, the controller);
+  ``slot_to_command_ms`` leaves out the polling, ``hand_compute_ms`` is the mapping
+  and the controller alone;
 - ``tick_ms``: one session-loop tick (commands, wrists, hands, health, physics);
 - ``period_jitter_ms``: how far each tick's start is from one period after the last;
 - ``console_hz`` and ``console_update_ms``: page refreshes per second and their cost.
@@ -81,6 +83,7 @@ def run_mode(mode: str, *, seconds: float, warmup_s: float, log: Any) -> dict[st
 
 def _measure_window(session: Any, console: Any, seconds: float, marks: dict[str, Any]) -> None:
     lat0, tick0, start0 = len(session.hand_latency_s), len(session.tick_s), len(session.tick_start)
+    slot0, path0 = len(session.slot_to_command_s), len(session.hand_path_s)
     upd0 = len(console.update_times) if console is not None else 0
     t0 = time.perf_counter()
     time.sleep(seconds)
@@ -91,6 +94,8 @@ def _measure_window(session: Any, console: Any, seconds: float, marks: dict[str,
     figures: dict[str, Any] = {
         "samples_mapped": len(session.hand_latency_s) - lat0,
         "hand_latency_ms": _ms(_window(session.hand_latency_s, lat0)),
+        "slot_to_command_ms": _ms(_window(session.slot_to_command_s, slot0)),
+        "hand_compute_ms": _ms(_window(session.hand_path_s, path0)),
         "tick_ms": _ms(_window(session.tick_s, tick0)),
         "loop_hz": round((len(starts) - 1) / (starts[-1] - starts[0]), 1) if len(starts) > 1 else 0.0,
         "period_jitter_ms": _ms(jitter),

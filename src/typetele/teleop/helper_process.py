@@ -3,17 +3,22 @@
 Loading the sentence-embedding model (torch) or compiling a posture scene holds
 Python's interpreter lock for up to a second or two at a time; in the session's own
 process that would freeze the control loop. :class:`HelperProcess` runs that work in
-a spawned child with its own interpreter, so the session process never imports
-torch. Requests go over a pipe one at a time (the caller's thread waits without the
-lock); a child that dies is reported as a :class:`HelperError` and the session goes
-on without what it would have given (the console then ranks by category and shows
-no pictures; a new task is refused).
+a child interpreter (``python -m typetele.teleop.helper_process``, so nothing of the
+parent's threads or ``__main__`` is copied), and the session process never imports
+torch. Requests go as pickles over two private pipes, one at a time (the caller's
+thread waits without the lock); a child that dies is reported as a
+:class:`HelperError` and the session goes on without what it would have given (the
+console then ranks by category and shows no pictures; a new task is refused).
 """
 
 from __future__ import annotations
 
-import multiprocessing
+import contextlib
+import os
+import subprocess
+import sys
 import threading
+from multiprocessing.connection import Connection
 from typing import Any
 
 from typetele.errors import TypeteleError
@@ -23,10 +28,8 @@ class HelperError(TypeteleError):
     """The helper process failed a request, or is not running."""
 
 
-def _serve(conn: Any) -> None:
+def _serve(requests: Any, answers: Any) -> None:
     """The child's loop: answer ``(kind, args)`` requests until ``None`` or the pipe closes."""
-    import os
-
     os.environ.setdefault("MUJOCO_GL", "egl")
     from typetele.library import TypeLibrary
 
@@ -57,7 +60,7 @@ def _serve(conn: Any) -> None:
 
     while True:
         try:
-            request = conn.recv()
+            request = requests.recv()
         except (EOFError, OSError):
             return
         if request is None:
@@ -79,9 +82,9 @@ def _serve(conn: Any) -> None:
                 answer = "pong"
             else:
                 raise HelperError(f"unknown request {kind!r}")
-            conn.send(("ok", answer))
+            answers.send(("ok", answer))
         except Exception as exc:
-            conn.send(("error", f"{type(exc).__name__}: {exc}"))
+            answers.send(("error", f"{type(exc).__name__}: {exc}"))
 
 
 class HelperProcess:
@@ -94,23 +97,34 @@ class HelperProcess:
     def __init__(self, *, backend: str = "offline") -> None:
         self.backend = backend
         self._lock = threading.Lock()
-        self._conn: Any = None
+        self._send: Any = None
+        self._recv: Any = None
         self._process: Any = None
 
     @property
     def running(self) -> bool:
-        return self._process is not None and self._process.is_alive()
+        return self._process is not None and self._process.poll() is None
 
     def start(self) -> None:
-        """Spawn the child (a fresh interpreter: nothing of this process's threads is copied)."""
+        """Start the child interpreter on two pipes of its own (its stdout and stderr stay the terminal's)."""
         if self._process is not None:
             return
-        context = multiprocessing.get_context("spawn")
-        parent, child = context.Pipe()
-        self._process = context.Process(target=_serve, args=(child,), name="typetele-helper", daemon=True)
-        self._process.start()
-        child.close()
-        self._conn = parent
+        import typetele
+
+        package_root = os.path.dirname(os.path.dirname(os.path.abspath(typetele.__file__)))
+        env = {**os.environ, "PYTHONPATH": os.pathsep.join(p for p in (package_root, os.environ.get("PYTHONPATH"))
+                                                           if p)}  # the child imports this very typetele
+        to_child_r, to_child_w = os.pipe()
+        to_parent_r, to_parent_w = os.pipe()
+        try:
+            self._process = subprocess.Popen(
+                [sys.executable, "-m", "typetele.teleop.helper_process", str(to_child_r), str(to_parent_w)],
+                pass_fds=(to_child_r, to_parent_w), stdin=subprocess.DEVNULL, start_new_session=True, env=env)
+        finally:
+            os.close(to_child_r)
+            os.close(to_parent_w)
+        self._send = Connection(to_child_w, readable=False)
+        self._recv = Connection(to_parent_r, writable=False)
         if self.backend != "offline":
             self.call("backend", self.backend)
 
@@ -123,16 +137,22 @@ class HelperProcess:
             return
         if self._lock.acquire(timeout=0.2):  # idle: ask it to end
             try:
-                self._conn.send(None)
+                self._send.send(None)
             except (OSError, ValueError):
                 pass
             finally:
                 self._lock.release()
-            process.join(timeout_s)
-        if process.is_alive():  # busy with a long request (a model load), or stuck: end it now
+            with contextlib.suppress(subprocess.TimeoutExpired):
+                process.wait(timeout_s)
+        if process.poll() is None:  # busy with a long request (a model load), or stuck: end it now
             process.terminate()
-            process.join(timeout_s)
-        self._conn.close()
+            try:
+                process.wait(timeout_s)
+            except subprocess.TimeoutExpired:
+                process.kill()
+                process.wait(timeout_s)
+        self._send.close()
+        self._recv.close()
 
     def call(self, kind: str, *args: Any, timeout_s: float | None = None) -> Any:
         """Send one request and wait for its answer (``timeout_s``: give up after that long)."""
@@ -140,11 +160,11 @@ class HelperProcess:
             raise HelperError("the helper process is not running")
         with self._lock:
             try:
-                self._conn.send((kind, args))
-                if timeout_s is not None and not self._conn.poll(timeout_s):
+                self._send.send((kind, args))
+                if timeout_s is not None and not self._recv.poll(timeout_s):
                     raise HelperError(f"the helper process took over {timeout_s:.0f} s for {kind!r}")
-                status, answer = self._conn.recv()
-            except (EOFError, OSError, BrokenPipeError) as exc:
+                status, answer = self._recv.recv()
+            except (EOFError, OSError, BrokenPipeError, ValueError) as exc:
                 raise HelperError(f"the helper process died ({type(exc).__name__})") from exc
         if status != "ok":
             raise HelperError(f"{kind} failed in the helper process: {answer}")
@@ -164,3 +184,7 @@ class HelperProcess:
     def thumbnail(self, type_id: str, side: str, size: int = 160) -> Any:
         """See :meth:`typetele.viewer.thumbnails.Thumbnails.render`."""
         return self.call("thumbnail", type_id, side, size)
+
+
+if __name__ == "__main__":  # the child: python -m typetele.teleop.helper_process READ_FD WRITE_FD
+    _serve(Connection(int(sys.argv[1]), writable=False), Connection(int(sys.argv[2]), readable=False))

@@ -261,7 +261,9 @@ class LiveSession(Session):
     engaging the e-stop), :meth:`request_end` and :meth:`notice` for other threads (the
     console), the count of committed episodes, and timing: ``hand_latency_s`` (a
     sample's age, on the session clock, when its hand command has gone out),
-    ``tick_s`` (each tick's duration) and ``tick_start`` (each tick's start).
+    ``slot_to_command_s`` (from the slot receiving it to its command), ``hand_path_s``
+    (mapping and controller alone), ``tick_s`` (each tick's duration) and
+    ``tick_start`` (each tick's start).
     """
 
     def __init__(self, *args: Any, **kwargs: Any) -> None:
@@ -270,6 +272,7 @@ class LiveSession(Session):
         self.end_requested = threading.Event()
         self.end_reason = ""
         self.hand_latency_s: deque[float] = deque(maxlen=history)
+        self.slot_to_command_s: deque[float] = deque(maxlen=history)
         self.tick_s: deque[float] = deque(maxlen=history)
         self.tick_start: deque[float] = deque(maxlen=history)
         self.frames_mapped = 0
@@ -346,6 +349,7 @@ class LiveSession(Session):
             done = self.clock()
             self.hand_path_s.append(time.perf_counter() - now)
             self.hand_latency_s.append(done - sample.value.timestamp)
+            self.slot_to_command_s.append(done - sample.received)
             self.frames_mapped += 1
         return fresh
 

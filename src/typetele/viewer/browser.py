@@ -53,6 +53,6 @@ def console_page(url: str, *, width: int = 1280, height: int = 800, timeout_s: f
 
 def dismiss_notices(page: Any) -> None:
     """Close viser's toasts (e.g. 'Software WebGL rendering detected') so they do not cover the scene."""
-    for button in page.locator(".mantine-Notification-closeButton").all():
+    for button in page.locator("[class*='Notification-root'] button").all():
         with contextlib.suppress(Exception):
-            button.click(timeout=2000)
+            button.click(timeout=5000, force=True)

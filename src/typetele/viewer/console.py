@@ -229,11 +229,11 @@ class OperatorConsole:
             if mesh.body not in self._bodies:
                 self._bodies[mesh.body] = scene.add_frame(f"/robot/{mesh.name}", show_axes=False)
             scene.add_mesh_simple(f"/robot/{mesh.name}/part{k}", mesh.vertices, mesh.faces, color=mesh.color,
-                                  opacity=None if mesh.opacity >= 0.99 else mesh.opacity, cast_shadow=False,
-                                  receive_shadow=False)
+                                  opacity=None if mesh.opacity >= 0.99 else mesh.opacity, side="double",
+                                  cast_shadow=False, receive_shadow=False)
         self._pose_bodies(force=True)
         self._cloud = scene.add_point_cloud("/camera/points", np.zeros((1, 3), np.float32),
-                                            np.zeros((1, 3), np.uint8), point_size=0.006, point_shape="circle")
+                                            np.zeros((1, 3), np.uint8), point_size=0.004, point_shape="circle")
 
     def _build_panel(self) -> None:
         gui = self.server.gui
