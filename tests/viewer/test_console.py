@@ -81,7 +81,6 @@ def test_the_page_state_follows_the_session(running):
     sample = session.hand_device.slot.get()
     shown = np.array([s.value for s in console._hands["right"]["ratios"]])
     assert np.all((shown >= 0) & (shown <= 1)) and sample is not None
-    labels = [b.label for b in console._hands["right"]["buttons"]]
     assert _until(lambda: all(b.label in session.library for b in console._hands["right"]["buttons"]))
     labels = [b.label for b in console._hands["right"]["buttons"]]
     assert "power_disk_grasp" not in labels and len(set(labels)) == len(labels), "the others, each once"

@@ -65,3 +65,31 @@ def test_simplified_meshes_keep_the_shape_within_the_grid(model):
     assert np.allclose(a.vertices.min(0), b.vertices.min(0), atol=5e-3)
     assert np.allclose(a.vertices.max(0), b.vertices.max(0), atol=5e-3)
     assert b.faces.max() < len(b.vertices) and b.faces.dtype == np.int32
+
+
+def test_simplification_drops_the_faces_it_turns_over():
+    """A bumpy 2 cm sphere (20480 faces) simplified on a 6 mm grid: the clustering alone turns about 7% of
+    the faces inwards; what the console gets has almost none."""
+    import trimesh.creation
+
+    from typetele.sim.camera import simplify_mesh
+    from typetele.viewer.meshes import _mesh, _normals
+
+    sphere = trimesh.creation.icosphere(subdivisions=5, radius=0.02)
+    vert = np.asarray(sphere.vertices) * (1 + np.random.default_rng(0).normal(0, 0.02, (len(sphere.vertices), 1)))
+    face = np.asarray(sphere.faces)
+    spec = mujoco.MjSpec()
+    spec.add_mesh(name="bumpy", uservert=vert.ravel().tolist(), userface=face.ravel().tolist())
+    spec.worldbody.add_body().add_geom(type=mujoco.mjtGeom.mjGEOM_MESH, meshname="bumpy")
+    m = spec.compile()
+
+    def inward(v, f):
+        return float(np.mean(np.einsum("ij,ij->i", _normals(v, f), v[f].mean(axis=1)) <= 0))
+
+    slot, position, raw, _ = simplify_mesh(vert, face, 6e-3)
+    clustered = vert.copy()
+    clustered[slot] = position
+    assert inward(clustered, raw) > 0.05, "the case this guards against"
+    small_vert, small_face = _mesh(m, 0, 6e-3)
+    assert inward(small_vert, small_face) < 0.02
+    assert len(small_face) > 0.9 * len(raw), "only the turned faces go"

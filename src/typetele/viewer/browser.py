@@ -53,6 +53,6 @@ def console_page(url: str, *, width: int = 1280, height: int = 800, timeout_s: f
 
 def dismiss_notices(page: Any) -> None:
     """Close viser's toasts (e.g. 'Software WebGL rendering detected') so they do not cover the scene."""
-    for button in page.locator("[class*='Notification-root'] button").all():
-        with contextlib.suppress(Exception):
-            button.click(timeout=5000, force=True)
+    with contextlib.suppress(Exception):  # a click in the page itself: a busy page keeps Playwright's clicks waiting
+        page.evaluate("document.querySelectorAll(\"[class*='Notification-root'] button\").forEach(b => b.click())")
+        page.locator("[class*='Notification-root']").first.wait_for(state="detached", timeout=10_000)

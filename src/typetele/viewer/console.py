@@ -36,7 +36,7 @@ SIDES = ("left", "right")
 SWITCH_BUTTONS = 6
 EVENT_LINES = 12
 CLOUD_POINTS = 6000
-MESH_RESOLUTION = 5e-3  # m: both robots in about 95k triangles
+MESH_RESOLUTION = 4e-3  # m (the camera's own fast-mode grid): both robots in about 120k triangles
 POSE_TOLERANCE = 1e-3  # m and quaternion components: a body that moved less is not sent again
 
 

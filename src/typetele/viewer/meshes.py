@@ -6,7 +6,8 @@ with a visible colour, except the ground plane (the console draws a grid) and, i
 body that has visual-only meshes (``contype = conaffinity = 0``), the collision
 primitives that approximate those meshes. Dense meshes are simplified on a grid
 (:func:`typetele.sim.camera.simplify_mesh`, the same clustering as the camera's fast
-mode), so both arms and hands load in a browser in about a second.
+mode), so both arms and hands load in a browser in about a second; the few faces the
+clustering turns over (where a thin wall folds onto itself) are dropped.
 """
 
 from __future__ import annotations
@@ -82,15 +83,28 @@ def _mesh(model: object, mesh_id: int, resolution: float) -> tuple[FloatArray, n
     vert = np.asarray(m.mesh_vert[va:va + vn], dtype=np.float64)  # type: ignore[attr-defined]
     face = np.asarray(m.mesh_face[fa:fa + fn], dtype=np.int64)  # type: ignore[attr-defined]
     if resolution > 0 and fn > SIMPLIFY_ABOVE_FACES:
-        slot, position, new_face, _ = simplify_mesh(vert, face, resolution)
+        slot, position, new_face, cluster = simplify_mesh(vert, face, resolution)
         if 0 < len(new_face) < fn:
+            full = vert.copy()
+            full[slot] = position
+            # which input face each output face came from (the same selection simplify_mesh makes)
+            grouped = cluster[face]
+            distinct = np.flatnonzero((grouped[:, 0] != grouped[:, 1]) & (grouped[:, 1] != grouped[:, 2])
+                                      & (grouped[:, 0] != grouped[:, 2]))
+            _, first = np.unique(np.sort(grouped[distinct], axis=1), axis=0, return_index=True)
+            source = distinct[np.sort(first)]
+            # a face the clustering turned over (thin walls fold onto themselves) would show as a speckle
+            new_face = new_face[np.einsum("ij,ij->i", _normals(vert, face[source]), _normals(full, new_face)) > 0]
             keep = np.unique(new_face)
             remap = np.full(len(vert), -1, dtype=np.int64)
             remap[keep] = np.arange(len(keep))
-            full = vert.copy()
-            full[slot] = position
             return full[keep], remap[new_face]
     return vert, face
+
+
+def _normals(vert: FloatArray, face: npt.NDArray[np.int64]) -> FloatArray:
+    """(M, 3) un-normalised normals of the triangles ``face`` of ``vert``."""
+    return np.cross(vert[face[:, 1]] - vert[face[:, 0]], vert[face[:, 2]] - vert[face[:, 0]])
 
 
 def _visible(model: object, geom: int) -> bool:
