@@ -170,8 +170,13 @@ class OperatorConsole:
         if self.gate is not None:
             self.gate.stop()
         if self.server is not None:
+            # viser's thread prints "Server stopped" when it ends; wait for it here so that the line never lands
+            # on stdout after the session's last (JSON) line
+            thread = getattr(getattr(self.server, "_websock_server", None), "_server_thread", None)
             with contextlib.redirect_stdout(io.StringIO()):
                 self.server.stop()
+                if thread is not None:
+                    thread.join(timeout_s)
             self.server = None
         if self.thumbnails is not None:
             self.thumbnails.stop()
