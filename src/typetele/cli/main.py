@@ -17,6 +17,7 @@ from typetele.cli.hw_cmds import app as hw_app
 from typetele.cli.mapping_cmds import calibrate, map_hands
 from typetele.cli.retrieval_cmds import retrieve
 from typetele.cli.station_cmds import robot_station
+from typetele.cli.teleop_cmds import teleop, voice
 
 app = typer.Typer(
     name="typetele",
@@ -35,6 +36,8 @@ app.command("map")(map_hands)
 app.command("retrieve")(retrieve)
 app.command("demo")(demo)
 app.command("robot-station")(robot_station)
+app.command("teleop")(teleop)
+app.command("voice")(voice)
 
 
 def _version(value: bool) -> None:
