@@ -164,6 +164,29 @@ def test_commands_without_hello_move_nothing(station: RobotStation, raw_client) 
         raw.close()
 
 
+def test_a_twist_computed_from_stale_state_stops_the_arm(station: RobotStation, raw_client) -> None:
+    with connect_robot(station.url, config=LinkConfig(observer=True)) as observer:
+        raw = raw_client(station.url)
+        raw.send("hello", {"client": "raw", "version": 1})
+        assert raw.replies(1.0, count=1)[0]["kind"] == "welcome"
+        first = observer.state_seq
+        end, sent = time.monotonic() + station.config.watchdog_s + 0.1, 0
+        while time.monotonic() < end:  # steering on fresh state: the arm moves
+            raw.send("twist", {"side": "left", "state_seq": observer.state_seq}, {"linear": [0.02, 0, 0],
+                                                                                  "angular": Z})
+            sent += 1
+            time.sleep(0.01)
+        replies = raw.replies(1.0, count=sent)
+        assert len(replies) == sent and all(r["ok"] for r in replies) and station.guards["left"].moving
+        raw.send("twist", {"side": "left", "state_seq": first}, {"linear": [0.02, 0, 0], "angular": Z})
+        reply = raw.replies(1.0, count=1)[0]
+        assert not reply["ok"] and "computed from robot state" in reply["error"]
+        assert not station.guards["left"].moving and station.stale_twists == 1
+        raw.send("twist", {"side": "left", "state_seq": 1}, {"linear": [0.02, 0, 0], "angular": Z})
+        assert not raw.replies(1.0, count=1)[0]["ok"]  # long forgotten: as stale
+        raw.send("bye")
+
+
 def test_replayed_sequence_numbers_are_refused(station: RobotStation, raw_client) -> None:
     raw = raw_client(station.url)
     try:

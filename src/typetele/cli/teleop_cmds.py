@@ -14,7 +14,10 @@ from typetele.cli.common import err_console, print_json, user_errors
 
 
 def teleop(
-    robot: str = typer.Option("sim", "--robot", help="The robot: sim (the simulated bimanual Kinova + LEAP)."),
+    robot: str = typer.Option("sim", "--robot", help="The robot: sim (the simulated bimanual Kinova + LEAP), or a "
+                              "robot station, tcp://HOST:PORT (`typetele robot-station`)."),
+    token: str | None = typer.Option(None, "--token", envvar="TYPETELE_LINK_TOKEN", show_envvar=True,
+                                     help="The robot station's token (with --robot tcp://...)."),
     hand: str = typer.Option("synthetic", "--hand", help="Hand input: rokoko, synthetic or replay:FILE."),
     wrist: str = typer.Option("scripted", "--wrist", help="Wrist input: quest, scripted or replay:FILE."),
     calibration: Path | None = typer.Option(None, "--calibration", help="The operator's calibration file."),
@@ -45,7 +48,7 @@ def teleop(
         os.environ.setdefault("MUJOCO_GL", "egl")
         from typetele.teleop.live import LiveConfig, prepare, run_live
 
-        config = LiveConfig(robot=robot, hand=hand, wrist=wrist, calibration=calibration, task=task,
+        config = LiveConfig(robot=robot, token=token, hand=hand, wrist=wrist, calibration=calibration, task=task,
                             type_left=type_left, type_right=type_right, commands=commands, voice=voice,
                             record=record, duration_s=duration, console=console, console_port=console_port,
                             viewer=viewer, scene=scene, seed=seed, record_fps=fps, width=width, height=height,
@@ -63,7 +66,9 @@ def teleop(
             f"session ended ({summary.end_reason}) after {summary.duration_s:.1f} s: {summary.frames_mapped} hand "
             f"samples mapped ({summary.hand_rate_hz:.0f} Hz, sample to command p99 {latency.get('p99', float('nan'))}"
             f" ms), {len(summary.type_changes)} type changes, {summary.episodes_recorded} episode(s) recorded"
-            + (f" to {summary.dataset}" if summary.dataset else ""), highlight=False, markup=False)
+            + (f" to {summary.dataset}" if summary.dataset else "")
+            + (f"; link p99 {summary.link.get('link_latency_p99_ms') or float('nan'):.3f} ms, "
+               f"{summary.link.get('link_drops')} drops" if summary.link else ""), highlight=False, markup=False)
         if json_output:
             print_json(summary.as_json())
 

@@ -62,7 +62,8 @@ class LinkConfig:
     Attributes:
         heartbeat_s: a heartbeat this often, s (well inside the station's watchdog).
         connect_timeout_s: how long to wait for the station's welcome, s.
-        stale_s: robot state older than this makes reads raise, s.
+        stale_s: robot state older than this makes reads raise, s (the station itself refuses twists
+            computed from state older than its watchdog time).
         ack_timeout_s: a command not acknowledged within this is counted as dropped, s.
         camera: subscribe to the camera stream.
         history: round trips kept for the latency figures.
@@ -72,7 +73,7 @@ class LinkConfig:
 
     heartbeat_s: float = 0.05
     connect_timeout_s: float = 5.0
-    stale_s: float = 0.5
+    stale_s: float = 1.0
     ack_timeout_s: float = 0.5
     camera: bool = True
     history: int = 100_000
@@ -496,6 +497,12 @@ class RemoteRobot:
                             "(the station or the link is down)")
         return snapshot[1]
 
+    @property
+    def state_seq(self) -> int | None:
+        """The sequence number of the newest robot state received (``None`` before one)."""
+        snapshot = self._state
+        return None if snapshot is None else snapshot[1].seq
+
     def status(self) -> dict[str, Any]:
         """Whether the station has stopped the arms (and why), and whether this operator holds the link."""
         fields = self.state().fields
@@ -582,7 +589,9 @@ class RemoteArm:
         if not (np.all(np.isfinite(lin)) and np.all(np.isfinite(ang))):
             self.stop()
             raise LinkError(f"{self.side} arm: twist must be finite, got {lin}, {ang} (the arm was halted)")
-        self.robot.send("twist", {"side": self.side}, {"linear": lin, "angular": ang})
+        # the station checks how old the state this twist was computed from is
+        fields = {"side": self.side, "state_seq": self.robot.state_seq}
+        self.robot.send("twist", fields, {"linear": lin, "angular": ang})
 
     def read_pose(self) -> Pose:
         """``base_T_tool`` as last streamed; :class:`LinkError` when stale."""

@@ -9,7 +9,10 @@ hello as such, may read the streams meanwhile):
   sender's time so the operator measures the round trip;
 - a PUB socket (the ROUTER's port + 1) streams the robot's state at ``state_hz`` and
   camera frames at ``camera_hz``; subscribers keep only the newest (CONFLATE);
-- each arm's twist passes a :class:`~typetele.station.guard.TwistGuard`;
+- each arm's twist passes a :class:`~typetele.station.guard.TwistGuard`; a twist the
+  operator computed from robot state older than ``watchdog_s`` (it names the state
+  message it last saw) stops the arm instead, so a stream that stops reaching the
+  operator cannot leave it steering blind;
 - a watchdog thread stops every arm (zero twist, and ``stop()`` where the driver has
   one, e.g. Kortex ``Base.Stop()``) when the operator has been silent for
   ``watchdog_s``, and one arm when its twists stopped coming; the hands hold;
@@ -61,6 +64,7 @@ from typetele.station.transport import (
 from typetele.teleop.rig import Rig
 
 log = logging.getLogger(__name__)
+STATE_RING = 4096  # state messages remembered for the age of the state a twist was computed from
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -138,6 +142,9 @@ class RobotStation:
         self.driver_errors: deque[str] = deque(maxlen=16)
         self.link_losses: deque[dict[str, float]] = deque(maxlen=64)
         self.arm_timeouts = 0
+        self.stale_twists = 0
+        self._sent_seq = np.full(STATE_RING, -1, dtype=np.int64)  # seq % STATE_RING -> (seq, time) of state sent
+        self._sent_t = np.zeros(STATE_RING)
         self.seq_gaps = 0
         self.published = Counter[str]()
         self.router_port = 0
@@ -488,6 +495,14 @@ class RobotStation:
             with self._drive_lock:
                 if self._estop_reason is not None:
                     raise TypeteleError(f"stopped ({self._estop_reason}); send resume first")
+                age = self._state_age(fields.get("state_seq"), rx)
+                if age > self.config.watchdog_s:  # steering blind: the operator has not seen the robot lately
+                    self.stale_twists += 1
+                    if self.guards[side].moving:
+                        self._stop_arm(side, "a twist from stale robot state")
+                    raise TypeteleError(f"the {side} arm's twist was computed from robot state "
+                                        f"{age * 1e3:.0f} ms old (over the {self.config.watchdog_s * 1e3:.0f} ms "
+                                        "watchdog); the arm was stopped")
                 with self._state_lock:
                     position = self._positions.get(side)
                 twist = self.guards[side].filter(arrays["linear"], arrays["angular"], rx, position)
@@ -517,6 +532,13 @@ class RobotStation:
                 self._stop_arms("the operator left")
                 self._driver = None
             self._jobs.put(functools.partial(self._end_episode, "the operator left"))
+
+    def _state_age(self, seq: int | None, now: float) -> float:
+        """How old the state message ``seq`` is, s (0 when the sender did not say; inf when long forgotten)."""
+        if seq is None:
+            return 0.0
+        slot = seq % STATE_RING
+        return now - float(self._sent_t[slot]) if self._sent_seq[slot] == seq else float("inf")
 
     @staticmethod
     def _side(side: str, valid: tuple[str, ...], what: str) -> str:
@@ -618,7 +640,9 @@ class RobotStation:
                   "twist": np.stack([self.guards[s].applied for s in self.sides]),
                   "q": np.stack([joints[s] for s in self.hand_sides]),
                   "effort": np.stack([rig.hands[s].read_effort() for s in self.hand_sides])}
-        return encode("state", self._next_seq("state"), self.clock(), fields, arrays)
+        seq, t = self._next_seq("state"), self.clock()
+        self._sent_t[seq % STATE_RING], self._sent_seq[seq % STATE_RING] = t, seq
+        return encode("state", seq, t, fields, arrays)
 
     def _camera_loop(self) -> None:
         camera = self.rig.camera
@@ -660,6 +684,7 @@ class RobotStation:
             "auth_refused": self._auth.refused if self._auth is not None else 0,
             "seq_gaps": self.seq_gaps,
             "arm_timeouts": self.arm_timeouts,
+            "stale_twists": self.stale_twists,
             "link_losses": [dict(e) for e in self.link_losses],
             "twists_limited": {s: g.limited for s, g in self.guards.items()},
             "published": dict(self.published),

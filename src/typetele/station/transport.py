@@ -90,7 +90,8 @@ SCHEMA: dict[str, KindSpec] = {
     # operator -> station
     "hello": KindSpec(COMMAND, {"client": ("str", _REQ), "version": ("int", _REQ), "observer": ("bool", _OPT)}),
     "heartbeat": KindSpec(COMMAND),
-    "twist": KindSpec(COMMAND, {"side": ("str", _REQ)}, {"linear": ("<f8", (3,)), "angular": ("<f8", (3,))}),
+    "twist": KindSpec(COMMAND, {"side": ("str", _REQ), "state_seq": ("int", _OPT)},
+                      {"linear": ("<f8", (3,)), "angular": ("<f8", (3,))}),
     "hand": KindSpec(COMMAND, {"side": ("str", _REQ)}, {"q": ("<f8", (-1,))}),
     "halt": KindSpec(COMMAND, {"side": ("str", _REQ)}),
     "stop": KindSpec(COMMAND, {"reason": ("str", _REQ)}),

@@ -53,7 +53,9 @@ class LiveConfig:
     """What ``typetele teleop`` runs (see its ``--help``).
 
     Attributes:
-        robot: ``sim`` (real arms and hands plug in through the same Protocols).
+        robot: ``sim``, or a robot station's ``tcp://HOST:PORT`` (``typetele robot-station``: its drivers,
+            real or simulated, behind the same Protocols; it records beside the robot).
+        token: the robot station's token (``None``: ``$TYPETELE_LINK_TOKEN``, else none).
         hand, wrist: device names (``rokoko|synthetic|replay:FILE``, ``quest|scripted|replay:FILE``).
         calibration: the operator's calibration file (needed for a glove or a replayed stream).
         task: a command to retrieve the plan from (or a task name of :mod:`typetele.sim.tasks`).
@@ -76,6 +78,7 @@ class LiveConfig:
     """
 
     robot: str = "sim"
+    token: str | None = None
     hand: str = "synthetic"
     wrist: str = "scripted"
     calibration: Path | None = None
@@ -149,8 +152,10 @@ def prepare(config: LiveConfig) -> Prepared:
     Raises:
         TypeteleError: with one line naming the option, the value and what is valid.
     """
-    if config.robot not in ROBOTS:
-        raise UnknownNameError("--robot", config.robot, ROBOTS)
+    if is_station(config.robot):
+        _check_station(config)
+    elif config.robot not in ROBOTS:
+        raise UnknownNameError("--robot", config.robot, (*ROBOTS, "tcp://HOST:PORT"))
     if config.duration_s is not None and not config.duration_s > 0:
         raise TypeteleError(f"--duration must be > 0 s, got {config.duration_s}")
     if not config.rate_hz > 0 or not config.record_fps >= 1:
@@ -221,6 +226,25 @@ def prepare(config: LiveConfig) -> Prepared:
     return Prepared(config=config, library=library, hand=hand, wrist=wrist, calibration=calibration,
                     commands=commands, scene=scene, task_command=task_command, transcriber=transcriber,
                     duration_s=duration, replays=replays)
+
+
+def is_station(robot: str) -> bool:
+    """Whether ``--robot`` names a robot station (``tcp://HOST:PORT``) rather than the local simulation."""
+    return robot.startswith("tcp://")
+
+
+def _check_station(config: LiveConfig) -> None:
+    from typetele.station.auth import check_token
+    from typetele.station.transport import parse_endpoint
+
+    parse_endpoint(config.robot, what="--robot")
+    check_token(config.token)
+    if config.record is not None:
+        raise TypeteleError("--record: with --robot tcp://..., the robot station records beside the robot; start "
+                            "it with `typetele robot-station --record DIR` and say 'start recording'")
+    if config.viewer:
+        raise TypeteleError("--viewer shows a simulation on this machine; with --robot tcp://... the robot is the "
+                            "station's (use the console)")
 
 
 def _check_commands(commands: list[TimedCommand], library: Any, source: str) -> None:
@@ -403,6 +427,7 @@ class LiveSummary:
     hand_latency_ms: dict[str, float] = field(default_factory=dict)
     tick_ms: dict[str, float] = field(default_factory=dict)
     console_updates_hz: float | None = None
+    link: dict[str, Any] | None = None  # with a robot station: RemoteRobot.link_stats()
 
     def as_json(self) -> dict[str, Any]:
         """The fields the command prints, in order."""
@@ -410,7 +435,8 @@ class LiveSummary:
                 "type_changes": self.type_changes, "episodes_recorded": self.episodes_recorded,
                 "console_url": self.console_url, "events": self.events, "duration_s": round(self.duration_s, 2),
                 "end_reason": self.end_reason, "dataset": self.dataset, "hand_latency_ms": self.hand_latency_ms,
-                "tick_ms": self.tick_ms, "console_updates_hz": self.console_updates_hz}
+                "tick_ms": self.tick_ms, "console_updates_hz": self.console_updates_hz,
+                **({} if self.link is None else {k: self.link.get(k) for k in ("link_latency_p99_ms", "link_drops")})}
 
 
 def percentiles_ms(values: Any) -> dict[str, float]:
@@ -464,13 +490,20 @@ def run_live(prep: Prepared, *, log: Callable[[str], None] = print,
     resources: list[Callable[[], None]] = [helper.stop]
     session: LiveSession | None = None
     console = viewer = voice = recorder = writer = None
+    link: dict[str, Any] = {}
     previous_handler: Any = None
     try:
-        log(f"building the simulated robot{' in the ' + prep.scene + ' scene' if prep.scene else ''}")
-        live = LiveSim(make_task(prep.scene) if prep.scene else None, seed=config.seed, camera=need_camera,
-                       width=config.width, height=config.height, camera_hz=max(camera_hz, 1.0))
-        resources.append(live.close)
-        home = {s: live.rig.world_T_palm(s) for s in SIDES}
+        if is_station(config.robot):
+            robot, live = _connect_station(config, link, log), None
+            resources.append(lambda: (link.update(robot.link_stats()), robot.close()))
+            rig = robot.rig
+        else:
+            log(f"building the simulated robot{' in the ' + prep.scene + ' scene' if prep.scene else ''}")
+            live = LiveSim(make_task(prep.scene) if prep.scene else None, seed=config.seed, camera=need_camera,
+                           width=config.width, height=config.height, camera_hz=max(camera_hz, 1.0))
+            resources.append(live.close)
+            rig = live.rig
+        home = {s: rig.world_T_palm(s) for s in SIDES}
         hand = _hand_input(prep, clock)
         wrist = _wrist_input(prep, home, clock)
         calibration = prep.calibration
@@ -479,7 +512,7 @@ def run_live(prep: Prepared, *, log: Callable[[str], None] = print,
             calibration = hand.calibration()
         plan, planner = _plan(prep, helper, log)
         mappers = type_mappers(library, calibration, clock=clock, sides=[s for s in SIDES if s in calibration.sides])
-        recorder_factory = None
+        recorder_factory = None if live is not None else robot.recorder  # a station records beside its robot
         if config.record is not None:
             from typetele.record import EpisodeWriter, Recorder, RecorderConfig
 
@@ -498,7 +531,7 @@ def run_live(prep: Prepared, *, log: Callable[[str], None] = print,
         session_config = SessionConfig(rate_hz=config.rate_hz, hand_poll_hz=1000.0, wrist_poll_hz=200.0,
                                        camera_poll_hz=2.0 * max(camera_hz, 1.0), record_fps=config.record_fps)
         t0 = clock()
-        session = LiveSession(session_config, rig=live.rig, hand_input=hand, wrist_input=wrist, mappers=mappers,
+        session = LiveSession(session_config, rig=rig, hand_input=hand, wrist_input=wrist, mappers=mappers,
                               plan=plan, library=library, recorder=recorder_factory, planner=planner, clock=clock,
                               on_event=lambda e: log(_event_line(e, t0)))
         if session.camera_device is not None:  # a render may take a few frame times on a busy CPU
@@ -533,7 +566,7 @@ def run_live(prep: Prepared, *, log: Callable[[str], None] = print,
         switch_interval = sys.getswitchinterval()
         sys.setswitchinterval(GIL_SWITCH_INTERVAL_S)
         resources.append(lambda: sys.setswitchinterval(switch_interval))
-        if live.camera is not None:
+        if live is not None and live.camera is not None:
             _wait_for_first_frame(live.camera)
         t0 = origin[0] = clock()  # session time starts here (command-file times, event times)
         session.start()
@@ -576,8 +609,20 @@ def run_live(prep: Prepared, *, log: Callable[[str], None] = print,
         dataset=str(Path(config.record) / DATASET_NAME) if config.record is not None else None,
         hand_latency_ms=percentiles_ms(session.hand_latency_s), tick_ms=percentiles_ms(session.tick_s),
         console_updates_hz=round(console.update_rate_hz(), 1) if console is not None else None,
+        link=link or None,
     )
     return summary
+
+
+def _connect_station(config: LiveConfig, link: dict[str, Any], log: Callable[[str], None]) -> Any:
+    """The robot station's :class:`~typetele.station.remote_robot.RemoteRobot` (its ``rig`` is the session's)."""
+    from typetele.station.remote_robot import connect_robot
+
+    log(f"connecting to the robot station at {config.robot}")
+    robot = connect_robot(config.robot, token=config.token)
+    log(f"driving the {robot.station} at {robot.url} (its watchdog stops the arms after "
+        f"{robot.watchdog_s * 1e3:.0f} ms without this operator)")
+    return robot
 
 
 def _wait_for_first_frame(camera: Any, timeout_s: float = 60.0) -> None:
