@@ -233,6 +233,13 @@ def adjust_type(
 ) -> ManipulationType:
     """The type of :func:`adjust_type_report` (same arguments), without the residuals."""
     return adjust_type_report(
-        library, type_id, offsets, new_id=new_id, new_name=new_name, hands=hands, role=role, which=which,
+        library,
+        type_id,
+        offsets,
+        new_id=new_id,
+        new_name=new_name,
+        hands=hands,
+        role=role,
+        which=which,
         tolerance=tolerance,
     ).kind

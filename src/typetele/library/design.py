@@ -1,17 +1,22 @@
-"""Design postures on the hand model: close each finger on a representative object.
+"""Design postures on the hand model: close each finger on a representative object until it holds.
 
 A :class:`RoleRecipe` gives a stretch posture, a closure posture (joint angles, or
-fingertip targets solved by IK from the stretch posture) and the objects a type is
-meant for. :func:`design_role` moves each moving finger from stretch towards closure
-and stops it where it first touches an object (bisection on MuJoCo contacts), then
-presses a little further (``squeeze``) so that a PD controller holds the object with
-some force. Fingers with no object in their way close fully. The result is the
-type's contract posture. Fingers marked ``"fixed"`` keep their stretch angles.
+fingertip targets solved by IK from the stretch posture), the objects a type is
+meant for and its hold tests. :func:`design_role` moves each moving finger from
+stretch towards closure and stops each link where it first touches an object (MuJoCo
+contacts), then presses the stopped joints further (``squeeze``) so that the PD
+controller holds the object with force. Fingers with no object in their way close
+fully. Fingers marked ``"fixed"`` keep their stretch angles.
+
+First touch is not a grasp: :func:`search_design` presses further, step by step
+(:data:`SQUEEZE_STEPS`), until the physical checks pass *and* every hold test of the
+role holds its objects in all six gravity directions
+(:mod:`typetele.library.hold_test`); only then is the result the type's contract posture.
 """
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -20,11 +25,12 @@ import numpy.typing as npt
 from typetele.errors import TypeteleError
 from typetele.kinematics import FingertipFK, FingertipIK
 from typetele.library.posture_scene import PostureScene, build_posture_scene, object_for_hand
-from typetele.library.schema import FIXED, RepresentativeObject
+from typetele.library.schema import FIXED, HoldBody, HoldTest, Part, RepresentativeObject
 from typetele.robots.hands import HandModel, load_hand
 
 FloatArray = npt.NDArray[np.float64]
 CONTACT_DEPTH = 5e-4  # m of penetration that counts as touching
+SQUEEZE_STEPS = (0.0, 0.05, 0.1, 0.15, 0.2, 0.3)  # rad added to the recipe's squeeze, tried in turn
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -43,6 +49,25 @@ class ObjectRecipe:
 
 
 @dataclass(frozen=True, kw_only=True)
+class BodyRecipe:
+    """A test object of a hold test: parts posed in the right palm frame, or (``at`` = k) in the
+    frame of design object k as placed (so the test object follows where the design put it)."""
+
+    name: str
+    mass: float
+    parts: Sequence[Part]
+    at: int | None = None
+
+
+@dataclass(frozen=True, kw_only=True)
+class HoldRecipe:
+    """A hold test: the bodies the contract posture must hold at once."""
+
+    name: str
+    bodies: Sequence[BodyRecipe]
+
+
+@dataclass(frozen=True, kw_only=True)
 class RoleRecipe:
     """How to design one role's postures.
 
@@ -56,8 +81,11 @@ class RoleRecipe:
             its closure is solved by IK towards the object's centre plus the offset, so the
             finger closes onto the object.
         finger_roles: robot finger -> human finger or ``"fixed"``.
-        squeeze: rad the stopped joints of a finger press past first contact.
+        squeeze: rad the stopped joints of a finger press past first contact (the first try).
         order: the order fingers close in (default: long fingers, then the thumb).
+        holds: hold tests the contract posture must pass.
+        derive: (hand, stretch, closure) -> (objects, holds) for a type whose objects follow its
+            fingertip paths (a pair of scissors is built around them); replaces ``objects`` and ``holds``.
     """
 
     stretch: Mapping[str, float] = field(default_factory=dict)
@@ -68,6 +96,10 @@ class RoleRecipe:
     finger_roles: Mapping[str, str] = field(default_factory=dict)
     squeeze: float = 0.05
     order: tuple[str, ...] = ()
+    holds: Sequence[HoldRecipe] = ()
+    derive: (
+        Callable[[HandModel, FloatArray, FloatArray], tuple[Sequence[ObjectRecipe], Sequence[HoldRecipe]]] | None
+    ) = None
 
 
 @dataclass(frozen=True)
@@ -78,12 +110,40 @@ class DesignResult:
         stretch, contract: (n_joints,) rad.
         objects: the placed objects (right palm frame, as stored in the type file).
         contact_fraction: finger -> fraction of the way to closure its last moving joint travelled.
+        holds: the hold tests with their bodies placed (right palm frame).
     """
 
     stretch: FloatArray
     contract: FloatArray
     objects: tuple[RepresentativeObject, ...]
     contact_fraction: dict[str, float]
+    holds: tuple[HoldTest, ...] = ()
+
+
+def place_holds(recipe: RoleRecipe, objects: Sequence[RepresentativeObject]) -> tuple[HoldTest, ...]:
+    """The recipe's hold tests with every body posed in the right palm frame."""
+    from typetele.library.physics import transformed
+
+    placed = []
+    for hold in recipe.holds:
+        bodies = []
+        for body in hold.bodies:
+            parts = list(body.parts)
+            if body.at is not None:
+                anchor = objects[body.at]
+                parts = [transformed(p, anchor.pos, anchor.quat) for p in parts]
+            rounded = [
+                Part(
+                    shape=p.shape,
+                    size=tuple(float(round(v, 5)) for v in p.size),
+                    pos=tuple(float(round(v, 5)) for v in p.pos),  # type: ignore[arg-type]
+                    quat=tuple(float(round(v, 6)) for v in p.quat),  # type: ignore[arg-type]
+                )
+                for p in parts
+            ]
+            bodies.append(HoldBody(name=body.name, mass=body.mass, parts=tuple(rounded)))
+        placed.append(HoldTest(name=hold.name, bodies=tuple(bodies)))
+    return tuple(placed)
 
 
 def _vector(hand: HandModel, joints: Mapping[str, float], base: FloatArray) -> FloatArray:
@@ -186,9 +246,11 @@ def _close_finger(
     q = start.copy()
     travel = end[idx] - start[idx]
     fraction = np.zeros(len(idx))
-    objects = set(scene.object_geoms)
+    objects = scene.all_object_geoms
     # a movable part (trigger, pump head) is pushed through its travel; rigid objects stop the link
-    depth_limit = {g: max(CONTACT_DEPTH, travel) for g, travel in zip(scene.object_geoms, travels, strict=True)}
+    depth_limit = {
+        g: max(CONTACT_DEPTH, travel) for group, travel in zip(scene.object_geoms, travels, strict=True) for g in group
+    }
     own = scene.finger_bodies(finger)
     touched_any = False
     for step in range(1, steps + 1):
@@ -233,6 +295,11 @@ def design_role(hand_name: str, recipe: RoleRecipe) -> DesignResult:
     hand = load_hand(hand_name)
     stretch = _vector(hand, recipe.stretch, np.zeros(hand.n_joints))
     closure = _closure(hand, recipe, stretch)
+    if recipe.derive is not None:
+        import dataclasses
+
+        derived_objects, derived_holds = recipe.derive(hand, stretch, closure)
+        recipe = dataclasses.replace(recipe, objects=tuple(derived_objects), holds=tuple(derived_holds), derive=None)
     objects = _place_objects(hand, recipe, closure)
     closure = _reach(hand, recipe, stretch, closure, objects)
     scene = build_posture_scene(hand_name, [object_for_hand(o, hand) for o in objects])
@@ -254,17 +321,28 @@ def design_role(hand_name: str, recipe: RoleRecipe) -> DesignResult:
             start[idx] = stretch[idx]
             end = contract.copy()
             end[idx] = closure[idx]
-            travels = [o.travel for o in objects if o.shape != "none"]
+            travels = [o.travel for o in objects]
             contract[idx], fractions[finger] = _close_finger(scene, finger, start, end, recipe.squeeze, travels)
         else:
             contract[idx], fractions[finger] = closure[idx], 1.0
-    return DesignResult(stretch=stretch, contract=hand.clip(contract), objects=objects, contact_fraction=fractions)
+    return DesignResult(
+        stretch=stretch,
+        contract=hand.clip(contract),
+        objects=objects,
+        contact_fraction=fractions,
+        holds=place_holds(recipe, objects),
+    )
 
 
-def search_design(hand_name: str, recipe: RoleRecipe, *, attempts: int = 80, seed: int = 0) -> tuple[DesignResult, int]:
-    """Design ``recipe``; if the result fails the physical checks, retry with the design
-    inputs jittered (object positions by up to 1 cm, reach offsets, squeeze) and keep the
-    first variant that passes. Deterministic for a given ``seed``.
+def search_design(
+    hand_name: str, recipe: RoleRecipe, *, attempts: int = 80, seed: int = 0, log=None
+) -> tuple[DesignResult, int]:
+    """Design ``recipe`` so that its contract posture passes the physical checks and holds.
+
+    Each variant (the recipe as written first, then with the design inputs jittered: object
+    positions by up to 1 cm, reach offsets, squeeze) is closed onto its objects and then
+    pressed further in :data:`SQUEEZE_STEPS` until the checks pass and every hold test of
+    the recipe holds; the first such design is kept. Deterministic for a given ``seed``.
 
     Returns the result and the attempt that produced it (0: the recipe as written).
     Raises :class:`TypeteleError` listing the problems of the recipe as written when no
@@ -273,17 +351,31 @@ def search_design(hand_name: str, recipe: RoleRecipe, *, attempts: int = 80, see
     import dataclasses
 
     from typetele.library.checks import check_postures
+    from typetele.library.hold_test import hold_test
 
     rng = np.random.default_rng(seed)
     first_problems: list[str] = []
     candidate = recipe
     for attempt in range(attempts + 1):
-        result = design_role(hand_name, candidate)
-        report = check_postures(hand_name, result.stretch, result.contract, result.objects, candidate.finger_roles)
-        if report.ok:
-            return result, attempt
-        if attempt == 0:
-            first_problems = report.problems
+        for extra in SQUEEZE_STEPS:
+            pressed = dataclasses.replace(candidate, squeeze=candidate.squeeze + extra)
+            result = design_role(hand_name, pressed)
+            report = check_postures(hand_name, result.stretch, result.contract, result.objects, pressed.finger_roles)
+            problems = list(report.problems)
+            if not problems:
+                for hold in result.holds:
+                    held = hold_test(hand_name, result.stretch, result.contract, hold)
+                    problems += [f"hold {hold.name}: {p}" for p in held.problems]
+                    if problems:
+                        break
+            if log is not None:
+                log(f"  attempt {attempt} squeeze {pressed.squeeze:.2f}: {'ok' if not problems else problems[:2]}")
+            if not problems:
+                return result, attempt
+            if attempt == 0 and extra == 0.0:
+                first_problems = problems
+            if report.problems and any("presses" in p or "self-collision" in p for p in report.problems):
+                break  # pressing further only makes these worse
         objects = [
             dataclasses.replace(o, offset=tuple(np.array(o.offset) + rng.uniform(-0.01, 0.01, 3)))
             for o in recipe.objects
@@ -295,4 +387,4 @@ def search_design(hand_name: str, recipe: RoleRecipe, *, attempts: int = 80, see
         candidate = dataclasses.replace(
             recipe, objects=objects, reach=reach, squeeze=float(rng.uniform(0.02, recipe.squeeze))
         )
-    raise TypeteleError(f"no design variant passes the checks on {hand_name}: {first_problems}")
+    raise TypeteleError(f"no design variant passes the checks and hold tests on {hand_name}: {first_problems}")

@@ -11,6 +11,7 @@ import numpy as np
 import numpy.typing as npt
 
 from typetele.library.schema import RepresentativeObject
+from typetele.library.shapes import shape_extent, shape_geoms
 from typetele.robots.hands import HandModel, build_hand_spec, load_hand
 
 FloatArray = npt.NDArray[np.float64]
@@ -29,13 +30,6 @@ def object_for_hand(obj: RepresentativeObject, hand: HandModel) -> Representativ
     return mirrored_object(obj) if hand.spec.side == "left" else obj
 
 
-_SHAPES = {
-    "sphere": mujoco.mjtGeom.mjGEOM_SPHERE,
-    "cylinder": mujoco.mjtGeom.mjGEOM_CYLINDER,
-    "box": mujoco.mjtGeom.mjGEOM_BOX,
-}
-
-
 @dataclass(eq=False)
 class PostureScene:
     """A compiled hand-plus-objects model and helpers to pose it and read contacts.
@@ -43,13 +37,22 @@ class PostureScene:
     Attributes:
         hand: the hand model the scene was built from (joint order is the same).
         model, data: MuJoCo model and data of the scene.
-        object_geoms: geom ids of the objects, in the order given.
+        object_geoms: geom ids of each object (one tuple per object, in the order given;
+            a loop has several geoms, a ``none`` object none).
     """
 
     hand: HandModel
     model: mujoco.MjModel
     data: mujoco.MjData
-    object_geoms: tuple[int, ...]
+    object_geoms: tuple[tuple[int, ...], ...]
+
+    @property
+    def all_object_geoms(self) -> set[int]:
+        return {g for group in self.object_geoms for g in group}
+
+    def object_of_geom(self) -> dict[int, int]:
+        """geom id -> index of the object it belongs to."""
+        return {g: k for k, group in enumerate(self.object_geoms) for g in group}
 
     def pose(self, q: FloatArray) -> None:
         """Set the hand joints (n_joints,) rad and update positions and contacts."""
@@ -64,7 +67,7 @@ class PostureScene:
         """Pairs of hand bodies in contact at ``q`` deeper than ``tolerance`` m: (body1, body2, depth)."""
         self.pose(q)
         found = []
-        objects = set(self.object_geoms)
+        objects = self.all_object_geoms
         for g1, g2, dist in self._contacts():
             if g1 in objects or g2 in objects or dist >= -tolerance:
                 continue
@@ -83,8 +86,8 @@ class PostureScene:
             objects: restrict to these object indices (default: all).
         """
         self.pose(q)
-        every = set(self.object_geoms)
-        objects = {self.object_geoms[i] for i in objects} if objects is not None else every
+        every = self.all_object_geoms
+        objects = {g for i in objects for g in self.object_geoms[i]} if objects is not None else every
         depth = 0.0
         for g1, g2, dist in self._contacts():
             if (g1 in every) == (g2 in every) or not ({g1, g2} & objects):
@@ -105,7 +108,8 @@ class PostureScene:
         """
         self.pose(q)
         best = cutoff
-        targets = [self.object_geoms[i] for i in objects] if objects is not None else self.object_geoms
+        chosen = objects if objects is not None else range(len(self.object_geoms))
+        targets = [g for i in chosen for g in self.object_geoms[i]]
         for g in range(self.model.ngeom):
             if int(self.model.geom_bodyid[g]) not in body_ids or self.model.geom_contype[g] == 0:
                 continue
@@ -126,29 +130,30 @@ def build_posture_scene(
     hand = load_hand(hand_name)
     spec = build_hand_spec(hand_name)
     spec.option.gravity = [0, 0, 0]
-    object_names = []
+    groups: list[list[str]] = []
     for i, obj in enumerate(objects):
-        if obj.shape == "none":
-            continue
-        size = list(obj.size) + [0.0] * (3 - len(obj.size))
-        name = f"design_object_{i}"
-        spec.worldbody.add_geom(
-            name=name,
-            type=_SHAPES[obj.shape],
-            size=size,
-            pos=list(obj.pos),
-            quat=list(obj.quat),
-            rgba=[*OBJECT_RGBA[:3], OBJECT_RGBA[3] if max(obj.size) < 0.09 else 0.22],  # big ones see-through
-            contype=1,
-            conaffinity=1,
-            group=2,
-        )
-        object_names.append(name)
+        see_through = shape_extent(obj.shape, obj.size) >= 0.09  # big ones: drawn see-through
+        names = []
+        for j, geom in enumerate(shape_geoms(obj.shape, obj.size, obj.pos, obj.quat)):
+            name = f"design_object_{i}_{j}"
+            spec.worldbody.add_geom(
+                name=name,
+                type=mujoco.mjtGeom(geom.type),
+                size=list(geom.size),
+                pos=list(geom.pos),
+                quat=list(geom.quat),
+                rgba=[*OBJECT_RGBA[:3], 0.22 if see_through else OBJECT_RGBA[3]],
+                contype=1,
+                conaffinity=1,
+                group=2,
+            )
+            names.append(name)
+        groups.append(names)
     if for_render:
         _add_render_dressing(spec)
     model = spec.compile()
     data = mujoco.MjData(model)
-    ids = tuple(model.geom(n).id for n in object_names)
+    ids = tuple(tuple(model.geom(n).id for n in names) for names in groups)
     return PostureScene(hand=hand, model=model, data=data, object_geoms=ids)
 
 

@@ -15,7 +15,8 @@ from __future__ import annotations
 
 import math
 
-from typetele.library.design import ObjectRecipe, RoleRecipe
+from typetele.library.design import BodyRecipe, HoldRecipe, ObjectRecipe, RoleRecipe
+from typetele.library.schema import Part
 
 AXIS_Y = (math.cos(math.pi / 4), math.sin(math.pi / 4), 0.0, 0.0)  # cylinder axis along palm y
 AXIS_X = (math.cos(math.pi / 4), 0.0, math.sin(math.pi / 4), 0.0)  # cylinder axis along the fingers
@@ -73,6 +74,32 @@ def _cylinder_y(
     )
 
 
+def sphere(radius: float, pos: tuple[float, float, float] = (0.0, 0.0, 0.0)) -> Part:
+    return Part(shape="sphere", size=(radius,), pos=pos)
+
+
+def cylinder(
+    radius: float,
+    half_length: float,
+    pos: tuple[float, float, float] = (0.0, 0.0, 0.0),
+    quat: tuple[float, float, float, float] = (1.0, 0.0, 0.0, 0.0),
+) -> Part:
+    return Part(shape="cylinder", size=(radius, half_length), pos=pos, quat=quat)
+
+
+def box(
+    half: tuple[float, float, float],
+    pos: tuple[float, float, float] = (0.0, 0.0, 0.0),
+    quat: tuple[float, float, float, float] = (1.0, 0.0, 0.0, 0.0),
+) -> Part:
+    return Part(shape="box", size=half, pos=pos, quat=quat)
+
+
+def held(name: str, mass: float, *parts: Part, at: int | None = 0) -> HoldRecipe:
+    """A hold test of one body: ``parts`` in the frame of design object ``at`` (None: the palm frame)."""
+    return HoldRecipe(name=name, bodies=[BodyRecipe(name=name, mass=mass, parts=parts, at=at)])
+
+
 RECIPES: dict[str, dict[str, RoleRecipe]] = {}
 
 
@@ -86,13 +113,16 @@ add(
     stretch=merge(OPEN, THUMB_READY),
     closure=merge(FIST, THUMB_WRAP),
     objects=[_cylinder_y(0.035, 0.075, 0.035, -0.04, "medium")],
+    holds=[held("bottle", 0.5, cylinder(0.035, 0.1))],
 )
 add(
     "small_diameter_wrap",
     stretch=merge(OPEN, THUMB_READY),
-    closure=FIST,
+    closure=fingers(1.6, 1.88, 2.0),  # every link curls until it rests on the rod: a fist around it
+    squeeze=0.15,
     reach={"thumb": 0},
     objects=[_cylinder_y(0.013, 0.12, 0.03, -0.04, "small", fingers_=("index", "middle", "ring"))],
+    holds=[held("broom handle", 0.4, cylinder(0.013, 0.15))],
 )
 add(
     "three_finger_wrap_grasp",
@@ -105,6 +135,7 @@ add(
     reach={"thumb": 0},
     finger_roles={"ring": "fixed"},
     objects=[_cylinder_y(0.016, 0.05, 0.03, -0.02, "small")],
+    holds=[held("spatula handle", 0.08, cylinder(0.016, 0.09))],
 )
 add(
     "curved_handle_grasp",
@@ -119,6 +150,7 @@ add(
     stretch=merge(fingers(0.05, 0.05, spread=0.25), THUMB_READY),
     closure=merge(fingers(1.6, 1.6, 1.3, spread=0.25), thumb(cmc=1.7, axl=0.2, mcp=0.7, ipl=0.9)),
     objects=[ObjectRecipe(shape="sphere", size=(0.034,), size_class="medium", pos=(0.03, -0.04, PALM_FRONT - 0.038))],
+    holds=[held("ball", 0.2, sphere(0.034))],
 )
 PINCH_POINT = (0.0, 0.0, -0.125)  # where the LEAP thumb and a curled index fingertip can meet
 add(
@@ -137,6 +169,7 @@ add(
             offset=(-0.01, 0.0, 0.005),
         )
     ],
+    holds=[held("egg", 0.06, sphere(0.022))],
 )
 add(
     "tripod_pinch",
@@ -145,6 +178,7 @@ add(
     reach={"thumb": 0, "index": (0, (0.0, 0.015, 0.0)), "middle": (0, (0.0, -0.02, 0.0))},
     finger_roles={"ring": "fixed"},
     objects=[ObjectRecipe(shape="sphere", size=(0.011,), size_class="small", pos=(0.005, -0.015, -0.125))],
+    holds=[held("grape", 0.01, sphere(0.011)), held("dice", 0.01, box((0.008, 0.008, 0.008)))],
 )
 add(
     "tip_pinch",
@@ -170,6 +204,7 @@ add(
             pos=(-0.02, 0.0125, -0.085),
         )
     ],
+    holds=[held("key", 0.02, box((0.015, 0.0012, 0.015)))],
 )
 add(
     "writing_tripod",
@@ -180,6 +215,7 @@ add(
     objects=[
         ObjectRecipe(shape="cylinder", size=(0.005, 0.07), size_class="small", quat=AXIS_X, pos=(0.0, -0.008, -0.125))
     ],
+    holds=[held("pen", 0.015, cylinder(0.005, 0.07))],
 )
 add(
     "hook_grasp",
@@ -187,6 +223,7 @@ add(
     closure=merge(fingers(0.15, 1.8, 1.5), thumb(cmc=0.2, mcp=0.4)),
     finger_roles={"thumb": "fixed"},
     objects=[_cylinder_y(0.01, 0.07, 0.085, -0.045, "small", gap=0.012)],
+    holds=[held("bag handle", 2.0, cylinder(0.01, 0.07))],
 )
 add(
     "power_disk_grasp",
@@ -196,6 +233,7 @@ add(
     objects=[
         ObjectRecipe(shape="cylinder", size=(0.04, 0.01), size_class="medium", pos=(0.045, -0.04, PALM_FRONT - 0.03))
     ],
+    holds=[held("jar lid", 0.1, cylinder(0.04, 0.01))],
 )
 add(
     "soft_object_grasp",
@@ -203,15 +241,20 @@ add(
     closure=merge(fingers(1.3, 1.1, 0.8, spread=0.15), thumb(cmc=1.5, axl=0.2, mcp=0.6, ipl=0.6)),
     squeeze=0.04,
     objects=[ObjectRecipe(shape="sphere", size=(0.05,), size_class="large", pos=(0.04, -0.04, PALM_FRONT - 0.058))],
+    holds=[held("plush toy", 0.15, sphere(0.05))],
 )
 
 # --------------------------------------------------------------------- robot-exclusive grasps
 add(
     "three_finger_load_bearing_wrap",
     stretch=merge(fingers(0.1, 0.1), thumb(cmc=0.3, mcp=0.1)),
-    closure=fingers(1.3, 1.7, 1.4),
-    reach={"thumb": (0, (0.0, 0.045, 0.0))},
+    # the fingers curl until every link rests on the handle, the tips coming back under it,
+    # and press on (a 1.6 kg kettle hangs on them whichever way it pulls)
+    closure=fingers(1.3, 1.88, 2.0),
+    reach={"thumb": (0, (0.01, 0.05, 0.0))},
+    squeeze=0.2,
     objects=[_cylinder_y(0.014, 0.09, 0.02, -0.04, "small", gap=0.01)],
+    holds=[held("kettle handle", 1.6, cylinder(0.014, 0.09))],
 )
 add(
     "dual_object_grasp",
@@ -235,6 +278,15 @@ add(
             pos=(0.105, -0.069, -0.03),
             fingers=("middle", "ring"),
         ),
+    ],
+    holds=[
+        HoldRecipe(
+            name="two cylinders",
+            bodies=[
+                BodyRecipe(name="cup", mass=0.1, parts=[cylinder(0.016, 0.04)], at=0),
+                BodyRecipe(name="marker", mass=0.03, parts=[cylinder(0.011, 0.05)], at=1),
+            ],
+        )
     ],
 )
 add(
@@ -292,6 +344,7 @@ add(
             travel=0.012,
         ),
     ],
+    holds=[held("spray bottle", 0.4, cylinder(0.016, 0.06))],
 )
 add(
     "pump_press_grasp",
@@ -314,6 +367,7 @@ add(
             travel=0.01,
         ),
     ],
+    holds=[held("pump bottle", 0.4, cylinder(0.02, 0.07))],
 )
 add(
     "finger_clamp",
@@ -326,6 +380,7 @@ add(
     ),
     finger_roles={"thumb": "fixed", "ring": "fixed"},
     objects=[ObjectRecipe(shape="box", size=(0.03, 0.0008, 0.012), size_class="small", pos=(0.105, -0.023, -0.025))],
+    holds=[held("card", 0.005, box((0.03, 0.0008, 0.012)))],
 )
 
 # --------------------------------------------------------------------- non-grasp types

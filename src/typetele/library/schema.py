@@ -13,8 +13,16 @@ A type file (JSON) looks like::
                                       "pos": [x, y, z], "fingers": ["thumb", "index"]}],
                          "postures": {"leap_right": {"stretch": {joint: rad}, "contract": {joint: rad}},
                                       "leap_left": {...}}}},
-      "hand_roles": {"left": "hand", "right": "hand"}
+      "hand_roles": {"left": "hand", "right": "hand"},
+      "operator": {"open": "what the operator's open hand makes the robot do", "close": "..."}
     }
+
+A role's ``holds`` name the test objects its contract posture must hold whatever the
+direction of gravity (``{"name", "bodies": [{"name", "mass", "parts": [{shape, size, pos,
+quat}]}]}``, right palm frame); a non-grasp type's ``function`` names its physics test
+(``{"test": "palm_press", "posture": "contract"}``); a bimanual type's ``pair`` places both
+palms around shared bodies (``{"palms": {"left": {pos, quat}, "right": ...}, "bodies": [...]}``,
+pair frame). :mod:`typetele.library.hold_test` and :mod:`typetele.library.function_test` run them.
 
 A single-hand type has one role, ``"hand"``, that either hand may take. A bimanual
 type has a role per hand (``holder`` and ``operator``, say) and ``hand_roles`` says
@@ -45,7 +53,9 @@ FIXED = "fixed"
 SINGLE_HAND_ROLE = "hand"
 ATTRIBUTE_TEXT_FIELDS = ("hand_posture", "grasp_direction")
 ATTRIBUTE_LIST_FIELDS = ("object_categories", "contact_parts", "part_geometry", "purpose")
-OBJECT_SHAPES = ("sphere", "cylinder", "box", "none")
+OBJECT_SHAPES = ("sphere", "cylinder", "box", "capsule", "loop", "none")
+FUNCTION_TESTS = ("palm_press", "index_poke", "hook_pull", "edge_sweep", "palm_up_support")
+POSTURE_NAMES = ("stretch", "contract")
 SIZE_CLASSES = ("tiny", "small", "medium", "large", "extra_large")
 _ID_PATTERN = re.compile(r"^[a-z][a-z0-9_]*$")
 
@@ -77,8 +87,9 @@ class RepresentativeObject:
     """The object a posture was designed to close on.
 
     Attributes:
-        shape: one of ``OBJECT_SHAPES``.
-        size: sphere (radius,), cylinder (radius, half-length), box (half-extents x3), m.
+        shape: one of ``OBJECT_SHAPES`` (see :mod:`typetele.library.shapes`).
+        size: sphere (radius,), cylinder or capsule (radius, half-length), box (half-extents x3),
+            loop (centre-line radius m, tube radius m, half-angle rad).
         size_class: one of ``SIZE_CLASSES``.
         pos: (3,) m centre in the palm frame of the right hand (mirrored for the left).
         quat: (4,) wxyz orientation in the same frame.
@@ -119,6 +130,113 @@ class Posture:
 
 
 @dataclass(frozen=True, kw_only=True)
+class Part:
+    """One solid of a test object: shape, size (as for :class:`RepresentativeObject`), pose."""
+
+    shape: str
+    size: tuple[float, ...]
+    pos: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    quat: tuple[float, float, float, float] = (1.0, 0.0, 0.0, 0.0)
+
+    def as_dict(self) -> dict[str, Any]:
+        return {"shape": self.shape, "size": list(self.size), "pos": list(self.pos), "quat": list(self.quat)}
+
+
+@dataclass(frozen=True, kw_only=True)
+class Hinge:
+    """A body's hinge to an earlier body of the same test (the two halves of a pair of scissors).
+
+    Attributes:
+        to: name of the body it turns on.
+        pos: (3,) m a point on the axis; axis: (3,) its direction (same frame as the parts).
+        range: (2,) rad, the turn allowed from the pose the parts are given in.
+    """
+
+    to: str
+    pos: tuple[float, float, float]
+    axis: tuple[float, float, float]
+    range: tuple[float, float]
+
+    def as_dict(self) -> dict[str, Any]:
+        return {"to": self.to, "pos": list(self.pos), "axis": list(self.axis), "range": list(self.range)}
+
+
+@dataclass(frozen=True, kw_only=True)
+class HoldBody:
+    """A rigid test object made of parts (poses in the right palm frame, or the pair frame).
+
+    Attributes:
+        name: what it stands for ("bead", "kettle handle").
+        mass: kg, spread over the parts by volume.
+        parts: its solids.
+        hinge: where it turns on another body of the test; ``None``: a free body.
+    """
+
+    name: str
+    mass: float
+    parts: tuple[Part, ...]
+    hinge: Hinge | None = None
+
+    def as_dict(self) -> dict[str, Any]:
+        out: dict[str, Any] = {"name": self.name, "mass": self.mass, "parts": [p.as_dict() for p in self.parts]}
+        if self.hinge is not None:
+            out["hinge"] = self.hinge.as_dict()
+        return out
+
+
+@dataclass(frozen=True, kw_only=True)
+class HoldTest:
+    """Objects the contract posture must hold at once (each moves < 2 cm in every gravity direction)."""
+
+    name: str
+    bodies: tuple[HoldBody, ...]
+
+    def as_dict(self) -> dict[str, Any]:
+        return {"name": self.name, "bodies": [b.as_dict() for b in self.bodies]}
+
+
+@dataclass(frozen=True, kw_only=True)
+class PalmPose:
+    """A palm frame's pose in the pair frame of a bimanual type: position m, orientation wxyz."""
+
+    pos: tuple[float, float, float]
+    quat: tuple[float, float, float, float]
+
+    def as_dict(self) -> dict[str, Any]:
+        return {"pos": list(self.pos), "quat": list(self.quat)}
+
+
+@dataclass(frozen=True, kw_only=True)
+class PairSpec:
+    """How a bimanual type's two hands share their object(s) (the pair test).
+
+    Attributes:
+        palms: side -> that hand's palm pose in the pair frame.
+        bodies: the shared object(s), parts posed in the pair frame.
+    """
+
+    palms: Mapping[str, PalmPose]
+    bodies: tuple[HoldBody, ...]
+
+    def as_dict(self) -> dict[str, Any]:
+        return {
+            "palms": {side: pose.as_dict() for side, pose in self.palms.items()},
+            "bodies": [b.as_dict() for b in self.bodies],
+        }
+
+
+@dataclass(frozen=True, kw_only=True)
+class FunctionSpec:
+    """The physics test of a non-grasp type: which one (``FUNCTION_TESTS``) and in which posture."""
+
+    test: str
+    posture: str = "contract"
+
+    def as_dict(self) -> dict[str, Any]:
+        return {"test": self.test, "posture": self.posture}
+
+
+@dataclass(frozen=True, kw_only=True)
 class Role:
     """What one hand does in a type: its finger roles, design object and postures per hand model."""
 
@@ -126,6 +244,7 @@ class Role:
     finger_roles: Mapping[str, str]
     postures: Mapping[str, Posture]
     objects: tuple[RepresentativeObject, ...] = ()
+    holds: tuple[HoldTest, ...] = ()
 
     def human_finger(self, robot_finger: str) -> str:
         """The human finger driving ``robot_finger``, or ``"fixed"``."""
@@ -134,7 +253,14 @@ class Role:
 
 @dataclass(frozen=True, kw_only=True)
 class ManipulationType:
-    """One dexterous manipulation type of the library."""
+    """One dexterous manipulation type of the library.
+
+    Attributes (beyond the file's basics):
+        operator: {"open": text, "close": text}: what the robot hand does while the operator's
+            hand is open (the stretch posture) and closed (the contract posture).
+        function: the physics test of a non-grasp type.
+        pair: the shared object(s) and palm poses of a bimanual type's pair test.
+    """
 
     id: str
     name: str
@@ -143,6 +269,9 @@ class ManipulationType:
     attributes: Attributes
     roles: Mapping[str, Role]
     hand_roles: Mapping[str, str]
+    operator: Mapping[str, str] = field(default_factory=dict)
+    function: FunctionSpec | None = None
+    pair: PairSpec | None = None
     source: str = "<memory>"
     extra: Mapping[str, Any] = field(default_factory=dict)
 
@@ -188,6 +317,8 @@ class ManipulationType:
             entry: dict[str, Any] = {"finger_roles": dict(role.finger_roles)}
             if role.objects:
                 entry["objects"] = [o.as_dict() for o in role.objects]
+            if role.holds:
+                entry["holds"] = [h.as_dict() for h in role.holds]
             entry["postures"] = {
                 hand: {"stretch": dict(p.stretch), "contract": dict(p.contract)} for hand, p in role.postures.items()
             }
@@ -201,6 +332,12 @@ class ManipulationType:
             "roles": roles,
             "hand_roles": dict(self.hand_roles),
         }
+        if self.operator:
+            out["operator"] = dict(self.operator)
+        if self.function is not None:
+            out["function"] = self.function.as_dict()
+        if self.pair is not None:
+            out["pair"] = self.pair.as_dict()
         out.update(self.extra)
         return out
 
@@ -283,20 +420,37 @@ def _parse_joint_map(reader: _Reader, value: Any, path: str) -> dict[str, float]
     return out
 
 
-def _parse_object(reader: _Reader, value: Any, path: str) -> RepresentativeObject:
-    obj = reader.mapping(value, path)
+def _parse_shape(reader: _Reader, obj: Mapping[str, Any], path: str) -> tuple[str, tuple[float, ...]]:
+    """Shape name and sizes, checked: count per shape, positive, a loop's tube inside its radius."""
+    from typetele.library.shapes import SHAPE_SIZES
+
     shape = reader.choice(reader.get(obj, "shape", f"{path}."), f"{path}.shape", OBJECT_SHAPES)
     size = reader.numbers(obj.get("size", []), f"{path}.size")
-    expected = {"sphere": 1, "cylinder": 2, "box": 3, "none": 0}[shape]
+    expected = SHAPE_SIZES[shape]
     if len(size) != expected:
         raise reader.fail(f"{path}.size", f"a {shape} needs {expected} numbers, got {len(size)}")
     if any(s <= 0 for s in size):
         raise reader.fail(f"{path}.size", f"sizes must be positive metres, got {list(size)}")
-    size_class = reader.choice(reader.get(obj, "size_class", f"{path}."), f"{path}.size_class", SIZE_CLASSES)
+    if shape == "loop" and not (size[1] < size[0] and size[2] <= np.pi + 1e-9):
+        raise reader.fail(
+            f"{path}.size", f"a loop is (radius, tube radius < radius, half-angle <= pi rad), got {list(size)}"
+        )
+    return shape, size
+
+
+def _parse_pose(reader: _Reader, obj: Mapping[str, Any], path: str) -> tuple[tuple[float, ...], tuple[float, ...]]:
     pos = reader.numbers(obj.get("pos", [0, 0, 0]), f"{path}.pos", 3)
     quat = reader.numbers(obj.get("quat", [1, 0, 0, 0]), f"{path}.quat", 4)
     if abs(np.linalg.norm(quat) - 1.0) > 1e-3:
         raise reader.fail(f"{path}.quat", f"expected a unit quaternion (wxyz), got {list(quat)}")
+    return pos, quat
+
+
+def _parse_object(reader: _Reader, value: Any, path: str) -> RepresentativeObject:
+    obj = reader.mapping(value, path)
+    shape, size = _parse_shape(reader, obj, path)
+    size_class = reader.choice(reader.get(obj, "size_class", f"{path}."), f"{path}.size_class", SIZE_CLASSES)
+    pos, quat = _parse_pose(reader, obj, path)
     fingers = obj.get("fingers", [])
     if not isinstance(fingers, list):
         raise reader.fail(f"{path}.fingers", f"expected a list of fingers, got {_show(fingers)}")
@@ -314,6 +468,89 @@ def _parse_object(reader: _Reader, value: Any, path: str) -> RepresentativeObjec
         fingers=tuple(fingers),
         travel=float(travel),
     )
+
+
+def _parse_body(reader: _Reader, value: Any, path: str) -> HoldBody:
+    raw = reader.mapping(value, path)
+    mass = raw.get("mass")
+    if not _is_finite_number(mass) or not 0.0 < mass <= 50.0:
+        raise reader.fail(f"{path}.mass", f"expected kg, valid: more than 0 and up to 50, got {_show(mass)}")
+    parts_raw = raw.get("parts")
+    if not isinstance(parts_raw, list) or not parts_raw:
+        raise reader.fail(f"{path}.parts", f"expected a non-empty list of parts, got {_show(parts_raw)}")
+    parts = []
+    for i, part in enumerate(parts_raw):
+        part_path = f"{path}.parts[{i}]"
+        part = reader.mapping(part, part_path)
+        shape, size = _parse_shape(reader, part, part_path)
+        if shape == "none":
+            raise reader.fail(f"{part_path}.shape", "a part needs a solid shape, not 'none'")
+        pos, quat = _parse_pose(reader, part, part_path)
+        parts.append(Part(shape=shape, size=size, pos=pos, quat=quat))  # type: ignore[arg-type]
+    hinge = None
+    if "hinge" in raw:
+        h = reader.mapping(raw["hinge"], f"{path}.hinge")
+        axis = reader.numbers(reader.get(h, "axis", f"{path}.hinge."), f"{path}.hinge.axis", 3)
+        if np.linalg.norm(axis) < 1e-9:
+            raise reader.fail(f"{path}.hinge.axis", "expected a non-zero direction")
+        low, high = reader.numbers(reader.get(h, "range", f"{path}.hinge."), f"{path}.hinge.range", 2)
+        if not low < high:
+            raise reader.fail(f"{path}.hinge.range", f"expected [low, high] rad with low < high, got {[low, high]}")
+        hinge = Hinge(
+            to=reader.text(h, "to", f"{path}.hinge."),
+            pos=reader.numbers(reader.get(h, "pos", f"{path}.hinge."), f"{path}.hinge.pos", 3),  # type: ignore[arg-type]
+            axis=axis,  # type: ignore[arg-type]
+            range=(low, high),
+        )
+    name = reader.text(raw, "name", f"{path}.")
+    return HoldBody(name=name, mass=float(mass), parts=tuple(parts), hinge=hinge)
+
+
+def _parse_bodies(reader: _Reader, value: Any, path: str) -> tuple[HoldBody, ...]:
+    if not isinstance(value, list) or not value:
+        raise reader.fail(path, f"expected a non-empty list of bodies, got {_show(value)}")
+    bodies = tuple(_parse_body(reader, b, f"{path}[{i}]") for i, b in enumerate(value))
+    for i, body in enumerate(bodies):
+        earlier = [b.name for b in bodies[:i]]
+        if body.hinge is not None and body.hinge.to not in earlier:
+            raise reader.fail(f"{path}[{i}].hinge.to", f"{body.hinge.to!r} is not an earlier body; valid: {earlier}")
+    return bodies
+
+
+def _parse_hold(reader: _Reader, value: Any, path: str) -> HoldTest:
+    raw = reader.mapping(value, path)
+    bodies = _parse_bodies(reader, raw.get("bodies"), f"{path}.bodies")
+    return HoldTest(name=reader.text(raw, "name", f"{path}."), bodies=bodies)
+
+
+def _parse_pair(reader: _Reader, value: Any) -> PairSpec:
+    raw = reader.mapping(value, "pair")
+    palms_raw = reader.mapping(reader.get(raw, "palms", "pair."), "pair.palms")
+    if set(palms_raw) != set(SIDES):
+        raise reader.fail("pair.palms", f"expected a palm pose for 'left' and 'right', got {sorted(palms_raw)}")
+    palms = {}
+    for side in SIDES:
+        pos, quat = _parse_pose(reader, reader.mapping(palms_raw[side], f"pair.palms.{side}"), f"pair.palms.{side}")
+        palms[side] = PalmPose(pos=pos, quat=quat)  # type: ignore[arg-type]
+    return PairSpec(palms=palms, bodies=_parse_bodies(reader, raw.get("bodies"), "pair.bodies"))
+
+
+def _parse_function(reader: _Reader, value: Any) -> FunctionSpec:
+    raw = reader.mapping(value, "function")
+    test = reader.choice(reader.get(raw, "test", "function."), "function.test", FUNCTION_TESTS)
+    posture = reader.choice(raw.get("posture", "contract"), "function.posture", POSTURE_NAMES)
+    return FunctionSpec(test=test, posture=posture)
+
+
+def _parse_operator(reader: _Reader, value: Any) -> dict[str, str]:
+    raw = reader.mapping(value, "operator")
+    out = {}
+    for key in ("open", "close"):
+        out[key] = reader.text(raw, key, "operator.")
+    unknown = sorted(set(raw) - {"open", "close"})
+    if unknown:
+        raise reader.fail(f"operator.{unknown[0]}", "unknown key; valid: open, close")
+    return out
 
 
 def _parse_role(reader: _Reader, name: str, value: Any) -> Role:
@@ -347,7 +584,11 @@ def _parse_role(reader: _Reader, name: str, value: Any) -> Role:
     if not isinstance(objects_raw, list):
         raise reader.fail(f"{path}.objects", f"expected a list of objects, got {type(objects_raw).__name__}")
     objects = tuple(_parse_object(reader, o, f"{path}.objects[{i}]") for i, o in enumerate(objects_raw))
-    return Role(name=name, finger_roles=finger_roles, postures=postures, objects=objects)
+    holds_raw = raw.get("holds", [])
+    if not isinstance(holds_raw, list):
+        raise reader.fail(f"{path}.holds", f"expected a list of hold tests, got {type(holds_raw).__name__}")
+    holds = tuple(_parse_hold(reader, h, f"{path}.holds[{i}]") for i, h in enumerate(holds_raw))
+    return Role(name=name, finger_roles=finger_roles, postures=postures, objects=objects, holds=holds)
 
 
 def parse_type(data: Any, source: str = "<memory>") -> ManipulationType:
@@ -388,7 +629,11 @@ def parse_type(data: Any, source: str = "<memory>") -> ManipulationType:
             raise reader.fail("roles", f"a single-hand type has exactly one role, got {sorted(roles)}")
         only = next(iter(roles))
         hand_roles = hand_roles or {"left": only, "right": only}
+    pair = _parse_pair(reader, raw["pair"]) if "pair" in raw else None
+    if pair is not None and not is_bimanual(category):
+        raise reader.fail("pair", "only a bimanual type has a pair test")
     known = {"id", "name", "category", "description", "attributes", "roles", "hand_roles"}
+    known |= {"operator", "function", "pair"}
     return ManipulationType(
         id=type_id,
         name=reader.text(raw, "name"),
@@ -397,6 +642,9 @@ def parse_type(data: Any, source: str = "<memory>") -> ManipulationType:
         attributes=attributes,
         roles=roles,
         hand_roles=hand_roles,
+        operator=_parse_operator(reader, raw["operator"]) if "operator" in raw else {},
+        function=_parse_function(reader, raw["function"]) if "function" in raw else None,
+        pair=pair,
         source=source,
         extra={k: v for k, v in raw.items() if k not in known},
     )

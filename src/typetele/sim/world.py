@@ -13,6 +13,7 @@ from typetele.robots.arm import FLANGE_SITE, build_arm_spec
 from typetele.robots.fingers import SIDES, Side
 from typetele.robots.hands import build_hand_spec
 from typetele.sim import constants as C
+from typetele.sim.hand_physics import tune_hand
 
 CAMERA_NAME = "l515"
 WRIST_SITE = "wrist"  # site at each palm frame; the arm's tool frame
@@ -81,21 +82,7 @@ def _match_options(spec: mujoco.MjSpec) -> None:
 
 def _hand_spec(side: Side) -> mujoco.MjSpec:
     """The LEAP hand for ``side`` with the sim's gains, friction, gravity compensation and wrist site."""
-    hand = build_hand_spec(f"leap_{side}")
-    for actuator in hand.actuators:
-        actuator.gainprm[0] = C.HAND_KP
-        actuator.biasprm[1] = -C.HAND_KP
-        actuator.biasprm[2] = -C.HAND_KV
-        actuator.forcelimited = mujoco.mjtLimited.mjLIMITED_TRUE
-        actuator.forcerange = [-C.HAND_TORQUE_LIMIT, C.HAND_TORQUE_LIMIT]
-    for geom in hand.geoms:
-        if geom.contype or geom.conaffinity:
-            geom.friction = [C.HAND_FRICTION, 0.01, 0.0001]
-            # MuJoCo's default contact softness: the menagerie's near-rigid solimp 0.999 ejects small objects
-            geom.solref = [0.01, 1.0]
-            geom.solimp = [0.9, 0.95, 0.001, 0.5, 2.0]
-    for body in hand.bodies[1:]:
-        body.gravcomp = 1.0
+    hand = tune_hand(build_hand_spec(f"leap_{side}"))
     _match_options(hand)
     palm = hand.body("palm")
     palm.add_site(name=WRIST_SITE, size=[0.006, 0, 0], rgba=[0.1, 0.6, 1.0, 1.0], group=4)
