@@ -134,7 +134,8 @@ def test_dataset_info_cli(dataset: Path) -> None:
 
 def test_dataset_view_writes_an_mp4_with_every_frame(dataset: Path, tmp_path: Path) -> None:
     out = tmp_path / "ep1.mp4"
-    result = CliRunner().invoke(app, ["dataset", "view", str(dataset), "--episode", "1", "--out", str(out)])
+    result = CliRunner().invoke(app, ["dataset", "view", str(dataset), "--episode", "1", "--out", str(out),
+                                      "--view", "rgb"])
     assert result.exit_code == 0, result.output
     import imageio_ffmpeg
 
@@ -142,6 +143,11 @@ def test_dataset_view_writes_an_mp4_with_every_frame(dataset: Path, tmp_path: Pa
     meta = next(reader)
     frames = sum(1 for _ in reader)
     assert frames == 9 and tuple(meta["size"]) == (W, H)
+    both = tmp_path / "both.mp4"
+    result = CliRunner().invoke(app, ["dataset", "view", str(dataset), "--episode", "1", "--out", str(both)])
+    assert result.exit_code == 0, result.output
+    reader = imageio_ffmpeg.read_frames(str(both))
+    assert tuple(next(reader)["size"]) == (2 * W, H) and sum(1 for _ in reader) == 9
     bad = CliRunner().invoke(app, ["dataset", "view", str(dataset), "--episode", "7", "--out", str(out)])
     assert bad.exit_code == 2 and "out of range" in bad.output
 

@@ -154,3 +154,43 @@ def teleop(
     if json_output:
         print_json({"results": [{k: r[k] for k in ("task", "system", "success_rate", "t_all_s", "t_single_s",
                                                      "trials")} for r in report["results"]]})
+
+
+@app.command("policy")
+@wrap_errors
+def policy(
+    tasks: str = typer.Option("all", "--tasks", help="Comma-separated task names, or 'all' (the paper's nine)."),
+    systems: str = typer.Option("type_guided,retargeting", "--systems", help="Comma-separated systems to run."),
+    demos: int = typer.Option(20, "--demos", min=1, help="Successful demonstrations per task and system."),
+    rollouts: int = typer.Option(10, "--rollouts", min=1, help="Rollouts per policy (on seeds no demo used)."),
+    preset: str = typer.Option("cpu", "--preset", help="Policy preset: ci, cpu or paper."),
+    seed: int = typer.Option(0, "--seed", min=0, help="First demonstration seed."),
+    out: Path = typer.Option(
+        Path("out/bench_policy"), "--out", callback=folder_path, help="Folder for stores, policies and videos."
+    ),
+    max_attempts: int | None = typer.Option(None, "--max-attempts", min=1,
+                                            help="Seeds tried per task and system (default: 3 x --demos)."),
+    steps: int | None = typer.Option(None, "--steps", min=1, help="Training steps (default: the preset's)."),
+    width: int = typer.Option(640, "--width", min=2, help="Camera image width, px."),
+    height: int = typer.Option(480, "--height", min=2, help="Camera image height, px."),
+    threads: int | None = typer.Option(None, "--threads", min=1, help="CPU threads for torch (default: all)."),
+    rollout_seconds: float | None = typer.Option(None, "--rollout-seconds", callback=positive,
+                                                 help="Longest rollout, simulated s (default: 1.5 x the limit)."),
+    videos: bool = typer.Option(True, "--videos/--no-videos", help="Write a video of every rollout."),
+    json_output: bool = typer.Option(False, "--json", help="End with one JSON line: {\"results\": [...]}."),
+) -> None:
+    """The paper's Table 2 in simulation: iDP3 policies from each system's demonstrations, rolled out."""
+    from typetele.policy.bench import RESULT_KEYS, PolicyBenchConfig, markdown_table, run_policy_bench
+    from typetele.sim.tasks import TASKS
+
+    names = list(TASKS) if tasks.strip() == "all" else [t.strip() for t in tasks.split(",") if t.strip()]
+    chosen = [s.strip() for s in systems.split(",") if s.strip()]
+    config = PolicyBenchConfig(tasks=names, systems=chosen, demos=demos, rollouts=rollouts, preset=preset, seed=seed,
+                               out=out, max_attempts=max_attempts, steps=steps, width=width, height=height,
+                               threads=threads, rollout_s=rollout_seconds, videos=videos)
+    report = run_policy_bench(config, log=lambda text: typer.echo(text, err=True))
+    typer.echo(markdown_table(report["results"], report["details"]))
+    typer.echo(f"\nrollout seeds {report['rollout_seeds'][0]}..{report['rollout_seeds'][-1]}; "
+               f"{report['wall_s']:.0f} s wall; files in {out}")
+    if json_output:
+        print_json({"results": [{k: r[k] for k in RESULT_KEYS} for r in report["results"]]})

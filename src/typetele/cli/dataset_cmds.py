@@ -1,4 +1,4 @@
-"""``typetele dataset ...``: inspect recorded datasets and make videos of their episodes."""
+"""``typetele dataset ...``: inspect recorded datasets, make videos of their episodes, export them."""
 
 from __future__ import annotations
 
@@ -6,7 +6,13 @@ from pathlib import Path
 
 import typer
 
-from typetele.cli.common import file_path, positive, print_json, wrap_errors
+from typetele.cli.common import file_path, folder_path, one_of, positive, print_json, wrap_errors
+
+VIEWS = ("both", "rgb", "cloud")  # typetele.record.video.VIEWS, without importing the recorder here
+
+
+def _known_view(value: str | None) -> str | None:
+    return value if value is None else one_of(*VIEWS)(value)
 
 app = typer.Typer(no_args_is_help=True)
 
@@ -43,9 +49,37 @@ def view(
     episode: int = typer.Option(0, "--episode", help="Episode index (negative counts from the end)."),
     out: Path = typer.Option(..., "--out", callback=file_path, help="The .mp4 file to write."),
     fps: float | None = typer.Option(None, callback=positive, help="Video frame rate (default: the recording's)."),
+    view: str | None = typer.Option(None, "--view", callback=_known_view,
+                                    help="both (RGB beside the point cloud; the default), rgb, or cloud (the "
+                                         "default without RGB)."),
 ) -> None:
-    """Write one episode's RGB frames as an mp4 video."""
+    """Write one episode as an mp4 video: its RGB frames beside pictures of its recorded point clouds."""
     from typetele.record.video import write_episode_video
 
-    written = write_episode_video(path, episode, out, fps=fps)
+    written = write_episode_video(path, episode, out, fps=fps, view=view)
     typer.echo(f"wrote {written}")
+
+
+EXPORT_FORMATS = ("lerobot",)
+
+
+@app.command("export")
+@wrap_errors
+def export(
+    path: Path = typer.Argument(..., help="A dataset store (a .zarr folder)."),
+    format_name: str = typer.Option("lerobot", "--format", callback=one_of(*EXPORT_FORMATS),
+                                    help="Format to write: lerobot (LeRobot dataset v3.0)."),
+    out: Path = typer.Option(..., "--out", callback=folder_path, help="A new (or empty) folder to write."),
+    point_cloud: bool = typer.Option(True, "--point-cloud/--no-point-cloud",
+                                     help="Include the point clouds as the observation.point_cloud column."),
+    json_output: bool = typer.Option(False, "--json", help="End with one JSON line of the summary."),
+) -> None:
+    """Export the committed episodes to another format: LeRobot v3.0 (parquet, mp4, stats, tasks, episodes)."""
+    from typetele.export.lerobot import export_lerobot
+
+    summary = export_lerobot(path, out, point_cloud=point_cloud)
+    typer.echo(f"wrote {summary['out']}: LeRobot v3.0, {summary['episodes']} episodes, {summary['frames']} frames "
+               f"at {summary['fps']} fps, task {summary['task']!r}"
+               + (", with point clouds" if summary["point_cloud"] else ""))
+    if json_output:
+        print_json(summary)

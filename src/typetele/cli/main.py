@@ -14,6 +14,7 @@ from typetele.cli.common import OneLineErrorGroup
 from typetele.cli.dataset_cmds import app as dataset_app
 from typetele.cli.demo_cmds import demo
 from typetele.cli.mapping_cmds import calibrate, map_hands
+from typetele.cli.policy_cmds import app as policy_app
 from typetele.cli.retrieval_cmds import retrieve
 
 app = typer.Typer(
@@ -27,6 +28,7 @@ app.add_typer(library.app, name="library", help="Browse, check and draw the mani
 app.add_typer(bench.app, name="bench", help="Benchmarks that print measured numbers.")
 app.add_typer(sim_cmds.app, name="sim", help="The simulated bimanual robot and the paper's nine tasks.")
 app.add_typer(dataset_app, name="dataset", help="Inspect recorded datasets; make videos of episodes.")
+app.add_typer(policy_app, name="policy", help="Train iDP3 policies on recorded demonstrations; roll them out.")
 app.command("calibrate")(calibrate)
 app.command("map")(map_hands)
 app.command("retrieve")(retrieve)

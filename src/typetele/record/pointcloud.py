@@ -17,21 +17,35 @@ from typetele.record.frame import N_POINTS
 F32Array = npt.NDArray[np.float32]
 
 
+#: The default workspace, relative to the table top's height (m): in front of the arm bases, within the
+#: arms' reach across the table, from 1 cm above the top (the table and flat things lying on it, such as
+#: a basket's floor, are left out) to 45 cm above it (a lifted object, the hands above the objects).
+WORKSPACE_X = (0.12, 0.95)
+WORKSPACE_Y = (-0.60, 0.60)
+WORKSPACE_Z_ABOVE_TABLE = (0.01, 0.45)
+
+
 def _default_lo() -> np.ndarray:
     from typetele.sim import constants as C
 
-    return np.array([C.TABLE_CENTER[0] - C.TABLE_HALF[0], -C.TABLE_HALF[1], C.TABLE_Z - 0.02])
+    return np.array([WORKSPACE_X[0], WORKSPACE_Y[0], C.TABLE_Z + WORKSPACE_Z_ABOVE_TABLE[0]])
 
 
 def _default_hi() -> np.ndarray:
     from typetele.sim import constants as C
 
-    return np.array([C.TABLE_CENTER[0] + C.TABLE_HALF[0], C.TABLE_HALF[1], C.TABLE_Z + 0.70])
+    return np.array([WORKSPACE_X[1], WORKSPACE_Y[1], C.TABLE_Z + WORKSPACE_Z_ABOVE_TABLE[1]])
 
 
 @dataclass(frozen=True, kw_only=True)
 class CropBox:
-    """An axis-aligned box in the world frame, ``lo`` and ``hi`` (3,) m; default: the table top and 0.7 m above."""
+    """An axis-aligned box in the world frame, ``lo`` and ``hi`` (3,) m.
+
+    The default is the workspace above the table (:data:`WORKSPACE_X` ...), as iDP3 crops its
+    clouds to the robot's workspace: without the table top, the objects on it get a fair share
+    of the sampled points (at the start of pick_place the tennis ball gets over 100 of 4096,
+    against 11 when the table is kept).
+    """
 
     lo: np.ndarray = field(default_factory=_default_lo)
     hi: np.ndarray = field(default_factory=_default_hi)

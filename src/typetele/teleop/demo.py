@@ -161,7 +161,7 @@ def run_demo(config: DemoConfig, *, progress: Callable[[int, float, float], None
             )
             if config.video and index is not None:
                 path = out / "videos" / f"episode_{index:03d}.mp4"
-                write_episode_video(out / DATASET_NAME, index, path)
+                write_episode_video(out / DATASET_NAME, index, path, view="rgb")
                 result.video = str(path)
             results.append(result)
             say(f"episode {k + 1}/{config.episodes} (seed {seed}): {'success' if success else 'failed'} "
