@@ -64,7 +64,8 @@ def test_library_render_writes_stretch_and_contract_side_by_side(tmp_path) -> No
     assert result.exit_code == 0, result.output
     image = np.asarray(Image.open(out).convert("RGB")).astype(float)
     height, width, _ = image.shape
-    assert width == 2 * (height - 56)
+    panel = (height - 56) // 2 - 22  # a 56 px title, then two views (palm side, side) of 22 px label + panel
+    assert width == 2 * panel
     left, right = image[56:, : width // 2], image[56:, width // 2 :]
     # both panels show a hand (not blank) and they differ (the posture changes)
     assert left.std() > 10 and right.std() > 10
@@ -78,7 +79,7 @@ def test_gallery_labels_each_type(tmp_path) -> None:
     library = TypeLibrary.load([])
     kinds = [library.get("tip_pinch"), library.get("handover")]
     sheet = contact_sheet(kinds, "leap_left", library.vectors, columns=2, tile=120)
-    assert sheet.size == (2 * 2 * 120, 120 + 44)
+    assert sheet.size == (2 * 2 * 120, 2 * (120 + 22) + 44)  # two views of 22 px label + tile, a 44 px title
 
 
 def test_library_validate_reports_every_bad_file_in_a_folder(tmp_path) -> None:

@@ -33,7 +33,7 @@ def test_a_device_that_raises_ends_the_trial_as_an_error(context, monkeypatch):
 
     monkeypatch.setattr(OperatorHand, "latest", failing)
     result, image = run_trial(context, TrialSpec("pick_place", "type_guided", 1000, "scripted"))
-    assert not result.success and result.failure is None and image is None
+    assert not result.success and result.failure is None and not image  # no failure frames for an error
     assert result.error is not None and "glove unplugged" in result.error and "OSError" in result.error
     assert 1.0 < result.duration_s < 3.0  # it stopped when the glove died, not at the script's end
 
