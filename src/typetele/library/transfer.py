@@ -346,9 +346,10 @@ def _gap(scene, q: FloatArray, finger: str, k: int) -> tuple[float, FloatArray]:
     for g in range(scene.model.ngeom):
         if int(scene.model.geom_bodyid[g]) not in bodies or scene.model.geom_contype[g] == 0:
             continue
-        d = mujoco.mj_geomDistance(scene.model, scene.data, g, scene.object_geoms[k], 0.2, fromto)
-        if d < best:
-            best, vector = d, fromto[3:] - fromto[:3]
+        for o in scene.object_geoms[k]:  # an object may be several geoms (a loop, a handle with a bag)
+            d = mujoco.mj_geomDistance(scene.model, scene.data, g, o, 0.2, fromto)
+            if d < best:
+                best, vector = d, fromto[3:] - fromto[:3]
     return float(best), vector
 
 
