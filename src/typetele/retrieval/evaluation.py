@@ -3,7 +3,6 @@
 Each line of the set (JSON Lines) is one environment::
 
     {"id": "s01_tennis_ball", "kind": "single" | "multi", "command": "...",
-     "style": "written" | "spoken",             # optional (default written): how it was said
      "scene": ["objects", "in view"],            # optional, passed as --objects
      "objects": [{"name": "tennis ball", "suitable": ["power_sphere_grasp", ...],
                   "hand": "left" | "right",         # optional: the type must be on that hand
@@ -29,11 +28,7 @@ from typetele.retrieval.errors import RetrievalError
 from typetele.retrieval.plan import Plan
 
 KINDS = ("single", "multi")
-STYLES = ("written", "spoken")
 BUILTIN_SET = "eval_set.jsonl"
-DEV_SET = "dev_set.jsonl"  # the set retrieval is tuned on
-HELDOUT_SET = "heldout_set.jsonl"  # frozen before tuning; never tuned on
-PACKAGED_SETS = {"builtin": BUILTIN_SET, "dev": DEV_SET, "heldout": HELDOUT_SET}
 
 
 @dataclass(frozen=True)
@@ -51,7 +46,6 @@ class Environment:
     command: str
     objects: tuple[EvalObject, ...]
     scene: tuple[str, ...] = ()
-    style: str = "written"
 
 
 @dataclass(frozen=True)
@@ -90,20 +84,15 @@ def parse_environment(data: Any, library: TypeLibrary, source: str = "<memory>",
             EvalObject(str(raw.get("name", f"object {k}")), frozenset(suitable), hand, bool(raw.get("required", True)))
         )
     scene = data.get("scene") or ()
-    style = data.get("style", "written")
-    if style not in STYLES:
-        raise _fail(source, line, f"field 'style': {style!r} is not one of {', '.join(STYLES)}")
-    return Environment(str(data["id"]), data["kind"], str(data["command"]), tuple(objects), tuple(scene), style)
+    return Environment(str(data["id"]), data["kind"], str(data["command"]), tuple(objects), tuple(scene))
 
 
 def load_environments(path: str | Path | None = None, library: TypeLibrary | None = None) -> list[Environment]:
-    """The built-in evaluation set, a packaged set by name (``builtin``, ``dev``, ``heldout``), or the
-    JSON Lines file at ``path``."""
+    """The built-in evaluation set, or the JSON Lines file at ``path``."""
     library = library if library is not None else TypeLibrary.load()
-    if path is None or str(path) in PACKAGED_SETS:
-        name = PACKAGED_SETS[str(path)] if path is not None else BUILTIN_SET
-        text = resources.files("typetele.retrieval").joinpath("data").joinpath(name).read_text(encoding="utf-8")
-        source = name
+    if path is None:
+        text = resources.files("typetele.retrieval").joinpath("data").joinpath(BUILTIN_SET).read_text(encoding="utf-8")
+        source = BUILTIN_SET
     else:
         try:
             text = Path(path).read_text(encoding="utf-8")
@@ -155,13 +144,10 @@ class KindResult:
 
 
 def summarise(verdicts: Iterable[tuple[Environment, Verdict]]) -> dict[str, KindResult]:
-    """Results per kind (``single``, ``multi``) and per kind and style (``single_spoken``...)."""
     out = {kind: KindResult() for kind in KINDS}
-    out.update({f"{kind}_{style}": KindResult() for kind in KINDS for style in STYLES})
     for env, verdict in verdicts:
-        for key in (env.kind, f"{env.kind}_{env.style}"):
-            out[key].total += 1
-            out[key].passed += int(verdict.success)
+        out[env.kind].total += 1
+        out[env.kind].passed += int(verdict.success)
     return out
 
 

@@ -15,7 +15,6 @@ from typing import Literal
 from typetele.library import TypeLibrary
 from typetele.retrieval.errors import RetrievalError
 from typetele.retrieval.names import NameResolver
-from typetele.retrieval.spoken import normalise_words
 
 Action = Literal["switch", "next", "previous", "stop", "task"]
 _SWITCH = re.compile(
@@ -41,9 +40,8 @@ class VoiceCommand:
 
 
 def normalise(text: str) -> str:
-    """Lower case, no punctuation, single spaces, no fillers ("um, next step"), texting forms expanded:
-    the normalisation retrieval reads commands with (:func:`typetele.retrieval.spoken.normalise_words`)."""
-    return normalise_words(text)
+    """Lower case, no punctuation, single spaces (what a transcriber gives varies in these)."""
+    return " ".join(re.sub(r"[^\w\s'-]", " ", text.lower()).replace("-", " ").split())
 
 
 class CommandGrammar:
