@@ -105,7 +105,7 @@ def _in_bottle(palm_point: np.ndarray) -> np.ndarray:
 
 
 def spray_reach(drop: float) -> float:
-    """How far (m, horizontally) a level jet at ``SPRAY_SPEED`` carries over a fall of ``drop`` m, with the droplets' drag."""
+    """How far (m, horizontally) a level jet at ``SPRAY_SPEED`` carries over a ``drop`` m fall, with drag."""
     tau, g = WATER.drag_s, 9.81
     t = np.sqrt(2 * drop / g)
     for _ in range(20):  # Newton on z(t) = g tau (t - tau (1 - exp(-t / tau))) = drop
