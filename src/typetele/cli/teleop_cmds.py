@@ -42,7 +42,8 @@ def teleop(
 ) -> None:
     """Teleoperate: glove (or synthetic hand) and wrist input drive the arms and hands through type-guided mapping."""
     with user_errors():
-        os.environ.setdefault("MUJOCO_GL", "egl")
+        if not viewer:  # offscreen rendering (camera, pictures); MuJoCo's window needs the desktop's GL
+            os.environ.setdefault("MUJOCO_GL", "egl")
         from typetele.teleop.live import LiveConfig, prepare, run_live
 
         config = LiveConfig(robot=robot, hand=hand, wrist=wrist, calibration=calibration, task=task,
