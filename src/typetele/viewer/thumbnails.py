@@ -2,7 +2,7 @@
 
 The console asks :meth:`Thumbnails.get` on every update; the first ask queues a
 render and returns ``None`` until it is done. The render is the library's
-:func:`~typetele.library.render.render_postures` (offscreen, on the worker's own GL
+:func:`~typetele.library.render.type_images` (offscreen, on the worker's own GL
 context), or any ``render(type_id, side, size)`` given, such as the live session's
 helper process (compiling a posture scene holds the interpreter lock for a second).
 """
@@ -66,14 +66,13 @@ class Thumbnails:
 
     def render(self, type_id: str, side: str) -> Image:
         """Render now, on the calling thread: stretch on the left, contract on the right."""
-        from typetele.library.render import render_postures
+        from typetele.library.render import type_images
 
         kind = self.library.get(type_id)
         hand = self.hand_for_side[side]
         role = kind.hand_roles.get(side) if kind.bimanual else None
-        vectors = self.library.vectors(type_id, hand, role)
-        stretch, contract = render_postures(hand, [vectors.stretch, vectors.contract], kind, role,
-                                            width=self.size, height=self.size)
+        views = type_images(kind, hand, self.library.vectors, role, size=self.size)
+        stretch, contract = next(iter(views.values()))  # the first view: the palm side
         return np.concatenate([stretch, contract], axis=1)
 
     def _run(self) -> None:
