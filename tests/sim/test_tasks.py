@@ -65,7 +65,7 @@ def _solved_by_state(name, model, data):
     return False
 
 
-@pytest.mark.parametrize("name", ["pick_place", "spray", "scissors"])
+@pytest.mark.parametrize("name", ["pick_place", "scissors"])  # spray: success needs sprayed water, set by no state
 def test_success_checks_read_the_state(name):
     task = make_task(name)
     world = World.create(extras=task.build)
