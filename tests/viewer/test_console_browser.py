@@ -55,7 +55,7 @@ def _until(condition, timeout_s=60.0):
 
 
 def test_the_page_switches_a_type_stops_the_arms_and_makes_a_screenshot(running, tmp_path):
-    from typetele.viewer.browser import console_page, dismiss_notices
+    from typetele.viewer.browser import console_page, dismiss_notices, screenshot
 
     session, console = running["session"], running["console"]
     assert console.ranking_final.wait(120), "the buttons got their final labels"
@@ -80,8 +80,7 @@ def test_the_page_switches_a_type_stops_the_arms_and_makes_a_screenshot(running,
         assert _until(lambda: np.abs(live.data.qvel[dofs]).max() < 0.05), "the arms came to rest"
 
         dismiss_notices(page)
-        path = tmp_path / "console.png"
-        page.screenshot(path=str(path))
+        path = screenshot(page, tmp_path / "console.png")
     from PIL import Image
 
     image = np.asarray(Image.open(path).convert("RGB"))

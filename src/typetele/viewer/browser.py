@@ -56,3 +56,23 @@ def dismiss_notices(page: Any) -> None:
     with contextlib.suppress(Exception):  # a click in the page itself: a busy page keeps Playwright's clicks waiting
         page.evaluate("document.querySelectorAll(\"[class*='Notification-root'] button\").forEach(b => b.click())")
         page.locator("[class*='Notification-root']").first.wait_for(state="detached", timeout=10_000)
+
+
+def screenshot(page: Any, path: str | Path, *, timeout_s: float = 60.0) -> Path:
+    """Save a PNG of the page; when Playwright's own capture times out (it first waits for the fonts, which a
+    page drawing WebGL in software can hold up for minutes), ask Chromium directly over the DevTools protocol."""
+    import base64
+
+    path = Path(path)
+    try:
+        page.screenshot(path=str(path), timeout=timeout_s * 1000)
+    except Exception as exc:  # playwright's TimeoutError
+        if "Timeout" not in type(exc).__name__:
+            raise
+        session = page.context.new_cdp_session(page)
+        try:
+            shot = session.send("Page.captureScreenshot", {"format": "png"})
+        finally:
+            session.detach()
+        path.write_bytes(base64.b64decode(shot["data"]))
+    return path
