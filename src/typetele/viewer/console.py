@@ -8,10 +8,12 @@ and an e-stop. Buttons and the command box go into the session's one command que
 (the e-stop engages at once, from the console's thread).
 
 Threads: viser serves on its own thread (and runs callbacks on its pool); the
-console's update thread refreshes the page at ``update_hz`` (the point cloud at
-``cloud_hz``) from copies taken under short locks, so the session loop never waits
-for it; thumbnails render on a worker of their own. :meth:`OperatorConsole.stop`
-ends them all.
+console's update thread refreshes the page at ``update_hz`` (the robot at
+``pose_hz``, the point cloud at ``cloud_hz``; twice a second while no page is open)
+from copies taken under short locks, so the session loop never waits for it;
+thumbnails render on a worker of their own (in the helper process when one is given).
+Type ranking and pictures run in the live session's helper process, which keeps the
+embedding model out of this one. :meth:`OperatorConsole.stop` ends them all.
 """
 
 from __future__ import annotations
@@ -37,6 +39,7 @@ SWITCH_BUTTONS = 6
 EVENT_LINES = 12
 CLOUD_POINTS = 6000
 MESH_RESOLUTION = 4e-3  # m (the camera's own fast-mode grid): both robots in about 120k triangles
+IDLE_PERIOD_S = 0.5  # refresh period while no page is open
 POSE_TOLERANCE = 1e-3  # m and quaternion components: a body that moved less is not sent again
 
 
@@ -308,17 +311,19 @@ class OperatorConsole:
         deadline = time.perf_counter()
         while not self._stop.is_set():
             start = time.perf_counter()
+            watched = self.clients > 0  # without a page open, refresh slowly: the state stays current, cheaply
+            period = self.update_period if watched else IDLE_PERIOD_S
             try:
                 with self.server.atomic():
                     if start >= next_pose:
-                        next_pose = start + self.pose_period
+                        next_pose = start + (self.pose_period if watched else IDLE_PERIOD_S)
                         self._pose_bodies()
                     self._fast_panels()
                     if start >= next_slow:
                         next_slow = start + 0.2
                         self._slow_panels()
                 if start >= next_cloud:
-                    next_cloud = start + self.cloud_period
+                    next_cloud = start + (self.cloud_period if watched else IDLE_PERIOD_S)
                     self._update_cloud()
             except Exception as exc:  # the page stops refreshing; the session is told once and goes on
                 self.error = exc
@@ -326,11 +331,11 @@ class OperatorConsole:
                 return
             self.update_times.append(start)
             self.update_cost_s.append(time.perf_counter() - start)
-            deadline += self.update_period
+            deadline += period
             now = time.perf_counter()
-            if now - deadline > self.update_period:
+            if now - deadline > period:
                 deadline = now
-            self._stop.wait(max(0.0, deadline - now))
+            self._stop.wait(max(0.0, min(deadline - now, period)))
 
     def _pose_bodies(self, force: bool = False) -> None:
         if self.live is None or not self._bodies:
