@@ -17,7 +17,7 @@ from typetele.policy.train import lr_factor, train_policy
 
 from .conftest import make_synthetic_store
 
-SHORT = preset("ci").replace(steps=24, checkpoint_every=12, log_every=4, num_points=64, warmup_steps=4)
+SHORT = preset("ci").replace(steps=12, checkpoint_every=6, log_every=2, num_points=64, warmup_steps=2)
 
 
 def _tensors_equal(a: Path, b: Path) -> None:
@@ -35,7 +35,7 @@ def test_lr_warms_up_then_follows_a_cosine_to_zero() -> None:
 def test_checkpoints_are_safetensors_and_json_and_load_for_inference(synthetic_store: Path, tmp_path: Path) -> None:
     out = tmp_path / "policy"
     summary = train_policy(synthetic_store, out, SHORT)
-    assert summary["steps"] == 24 and summary["start_step"] == 0
+    assert summary["steps"] == 12 and summary["start_step"] == 0
     names = {p.name for p in out.iterdir()}
     assert {"config.json", "policy.safetensors", "model.safetensors", "optimizer.safetensors", "trainer.json",
             "log.jsonl", "loss.png"} <= names
@@ -43,7 +43,7 @@ def test_checkpoints_are_safetensors_and_json_and_load_for_inference(synthetic_s
         assert path.read_bytes()[:2] != b"\x80\x04" and path.suffix not in (".pt", ".pth", ".pkl", ".ckpt")
     assert (out / "loss.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     info = json.loads((out / "config.json").read_text())
-    assert info["format"] == "typetele.policy" and info["policy"]["preset"] == "ci" and info["step"] == 24
+    assert info["format"] == "typetele.policy" and info["policy"]["preset"] == "ci" and info["step"] == 12
     assert info["observation"]["cloud_points"] == 128 and info["fps"] == 15.0 and info["task"] == "pick_place"
     tensors = load_file(str(out / "policy.safetensors"))
     assert "action_normalizer.scale" in tensors  # the normaliser lives inside the model
@@ -54,7 +54,7 @@ def test_checkpoints_are_safetensors_and_json_and_load_for_inference(synthetic_s
     b = model.predict(points, state, generator=torch.Generator().manual_seed(0))["action"]
     assert a.shape == (1, 15, 44) and torch.equal(a, b)
     rows = [json.loads(line) for line in (out / "log.jsonl").read_text().splitlines()]
-    assert [r["step"] for r in rows] == [1, 4, 8, 12, 16, 20, 24] and all(np.isfinite(r["loss"]) for r in rows)
+    assert [r["step"] for r in rows] == [1, 2, 4, 6, 8, 10, 12] and all(np.isfinite(r["loss"]) for r in rows)
 
 
 def test_a_killed_run_resumes_to_the_same_weights(synthetic_store: Path, tmp_path: Path) -> None:
@@ -64,20 +64,20 @@ def test_a_killed_run_resumes_to_the_same_weights(synthetic_store: Path, tmp_pat
     class Killed(Exception):
         pass
 
-    def kill_at_17(done: int, total: int, loss: float) -> None:
-        if done == 17:  # after the checkpoint of step 12, before the next
+    def kill_at_9(done: int, total: int, loss: float) -> None:
+        if done == 9:  # after the checkpoint of step 6, before the next
             raise Killed
 
     resumed = tmp_path / "resumed"
     with pytest.raises(Killed):
-        train_policy(synthetic_store, resumed, SHORT, progress=kill_at_17)
-    assert json.loads((resumed / "trainer.json").read_text())["step"] == 12
+        train_policy(synthetic_store, resumed, SHORT, progress=kill_at_9)
+    assert json.loads((resumed / "trainer.json").read_text())["step"] == 6
     summary = train_policy(synthetic_store, resumed, SHORT)
-    assert summary["start_step"] == 12
+    assert summary["start_step"] == 6
     for name in ("policy.safetensors", "model.safetensors", "optimizer.safetensors"):
         _tensors_equal(straight / name, resumed / name)
     rows = [json.loads(line)["step"] for line in (resumed / "log.jsonl").read_text().splitlines()]
-    assert rows == [1, 4, 8, 12, 13, 16, 20, 24]  # the killed run's lines past its checkpoint are gone
+    assert rows == [1, 2, 4, 6, 7, 8, 10, 12]  # the killed run's lines past its checkpoint are gone
     with pytest.raises(PolicyError, match=r"other settings.*num_points"):
         train_policy(synthetic_store, resumed, SHORT.replace(num_points=32))
     other = make_synthetic_store(tmp_path / "other.zarr", (30, 30))
@@ -87,7 +87,7 @@ def test_a_killed_run_resumes_to_the_same_weights(synthetic_store: Path, tmp_pat
 
 def test_an_interrupted_save_leaves_the_previous_checkpoint_or_finishes(synthetic_store: Path, tmp_path: Path) -> None:
     out = tmp_path / "policy"
-    train_policy(synthetic_store, out, SHORT.replace(steps=12))
+    train_policy(synthetic_store, out, SHORT)
     before = (out / "policy.safetensors").read_bytes()
 
     def crash(path: Path) -> None:

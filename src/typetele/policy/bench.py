@@ -6,7 +6,8 @@ seeds ``seed .. seed + max_attempts - 1``), train one policy with the preset, ro
 same seeds for both systems) and count the successes. A system that cannot record
 ``demos`` successful demonstrations within ``max_attempts`` seeds gets "-", as in the paper.
 Every stage keeps its files under ``out/<task>/<system>/`` (``demos.zarr``, ``policy/``,
-``videos/``); a rerun reuses a complete store and resumes training from its checkpoint.
+``videos/``); a rerun reuses a store of exactly ``demos`` episodes of the task and system
+and resumes training from its checkpoint.
 """
 
 from __future__ import annotations
@@ -108,7 +109,7 @@ class PolicyBenchConfig:
 
 
 def _store_has(store: Path, task: str, system: str, demos: int) -> bool:
-    """A store from an earlier run with ``demos`` episodes of this task and system."""
+    """A store from an earlier run with exactly ``demos`` episodes of this task and system."""
     from typetele.record.reader import DatasetReader
     from typetele.record.store import is_store
 
@@ -116,7 +117,7 @@ def _store_has(store: Path, task: str, system: str, demos: int) -> bool:
         return False
     reader = DatasetReader(store)
     return (reader.metadata.get("task") == task and reader.metadata.get("system") == system
-            and reader.num_episodes >= demos)
+            and reader.num_episodes == demos)
 
 
 def run_policy_bench(config: PolicyBenchConfig, *, log: Callable[[str], None] | None = None,
@@ -145,9 +146,15 @@ def run_policy_bench(config: PolicyBenchConfig, *, log: Callable[[str], None] | 
     if config.steps is not None:
         policy_config = policy_config.replace(steps=config.steps, epochs=None)
     seeds = config.rollout_seeds()
-    say(f"retrieving the plans of {len(tasks)} task(s) ...")
-    plans = retrieve_plans(tasks)
-    collector = DemoCollector(plans, DemoSettings(width=config.width, height=config.height))
+    collectors: list[DemoCollector] = []
+
+    def collector() -> DemoCollector:  # the plans and rigs are loaded only when something must be recorded
+        if not collectors:
+            say(f"retrieving the plans of {len(tasks)} task(s) ...")
+            collectors.append(DemoCollector(retrieve_plans(tasks), DemoSettings(width=config.width,
+                                                                                height=config.height)))
+        return collectors[0]
+
     rows: list[dict[str, Any]] = []
     details: list[dict[str, Any]] = []
     try:
@@ -163,8 +170,8 @@ def run_policy_bench(config: PolicyBenchConfig, *, log: Callable[[str], None] | 
                         shutil.rmtree(store)
                     folder.mkdir(parents=True, exist_ok=True)
                     say(f"{task} {system}: recording {config.demos} successful demonstrations ...")
-                    collection = collector.collect(task, system, config.demos, store, seed=config.seed,
-                                                   max_attempts=config.attempts, log=say)
+                    collection = collector().collect(task, system, config.demos, store, seed=config.seed,
+                                                     max_attempts=config.attempts, log=say)
                     collected = len(collection.demo_seeds)
                 detail: dict[str, Any] = {"task": task, "system": system, "store": str(store), "demos": collected}
                 if collected < config.demos:
@@ -185,7 +192,8 @@ def run_policy_bench(config: PolicyBenchConfig, *, log: Callable[[str], None] | 
                                "rollouts": report["results"]})
                 details.append(detail)
     finally:
-        collector.close()
+        for made in collectors:
+            made.close()
     result = {"results": rows, "details": details, "rollout_seeds": seeds,
               "wall_s": round(time.perf_counter() - start, 1)}
     out = Path(config.out)

@@ -42,8 +42,9 @@ class PolicyConfig:
         clip_sample: clip the predicted clean action to [-1, 1] while sampling.
         normalize_state: also scale the state to [-1, 1] (iDP3 leaves it as it is).
         action_range_eps: a dimension whose range over the data is below this (m or rad) is only centred,
-            not stretched to [-1, 1]. iDP3 uses 1e-4; here an idle arm's or hand's millimetre of sensor
-            jitter would then fill the whole range and the policy would spend its capacity on noise.
+            not stretched to [-1, 1]. iDP3 uses 1e-4; here an idle arm's millimetre of jitter, or the
+            operator's degree of wrist wobble, would then fill the whole range as noise the policy cannot
+            learn (4 cm or 2.3 degrees of motion stay in metres and radians, errors in them small).
         batch_size: samples per step and process (DDP: the global batch is world size x this).
         steps: optimiser steps; ``epochs`` (when set) overrides it with epochs x batches per epoch.
         lr, betas, eps, weight_decay: AdamW.
@@ -72,7 +73,7 @@ class PolicyConfig:
     prediction_type: str = "sample"
     clip_sample: bool = True
     normalize_state: bool = False
-    action_range_eps: float = 1e-2
+    action_range_eps: float = 4e-2
     batch_size: int = 64
     steps: int = 20000
     epochs: int | None = 301
@@ -167,9 +168,11 @@ class PolicyConfig:
 
 #: The presets by name (see the module docstring).
 PRESETS: dict[str, PolicyConfig] = {
+    # two UNet levels of 64 and 128 channels: a first level narrower than the 44 action values learns the
+    # wrist positions last; lr 1e-3 (not iDP3's 1e-4) so that a few hundred steps overfit two episodes
     "ci": PolicyConfig(
-        num_points=64, pointnet_hidden=16, pointnet_out=16, state_mlp=(16, 16), diffusion_step_embed_dim=16,
-        down_dims=(16, 32, 64), batch_size=16, steps=300, epochs=None, lr=1e-3, warmup_steps=20,
+        num_points=64, pointnet_hidden=16, pointnet_out=16, state_mlp=(32, 32), diffusion_step_embed_dim=16,
+        down_dims=(64, 128), batch_size=16, steps=300, epochs=None, lr=1e-3, warmup_steps=20,
         checkpoint_every=100, log_every=10, preset="ci",
     ),
     "cpu": PolicyConfig(

@@ -1,0 +1,90 @@
+"""``typetele bench policy`` end to end on one task with both systems, tiny settings, and its argument checks."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+from typer.testing import CliRunner
+
+from typetele.cli.main import app
+from typetele.policy.bench import PAPER_TABLE2, PolicyBenchConfig
+
+
+def test_the_paper_table_and_the_seed_split() -> None:
+    ours = [PAPER_TABLE2[t]["type_guided"] for t in PAPER_TABLE2]
+    theirs = [PAPER_TABLE2[t]["retargeting"] for t in PAPER_TABLE2]
+    assert ours == [10, 10, 6, 9, 9, 9, 9, 9, 8] and theirs == [10, 3, 1, 1, None, None, None, None, None]
+    config = PolicyBenchConfig(tasks=["kettle", "pick_place"], systems=["retargeting", "type_guided"], demos=4,
+                               rollouts=3, seed=5)
+    assert config.ordered() == (["pick_place", "kettle"], ["type_guided", "retargeting"])  # the paper's order
+    assert config.rollout_seeds() == [17, 18, 19]  # after the 3 x 4 seeds demonstrations may use
+    assert not set(config.rollout_seeds()) & set(range(5, 5 + config.attempts))
+
+
+@pytest.mark.parametrize(("args", "message"), [
+    (["--tasks", "juggling"], "unknown task 'juggling'"),
+    (["--systems", "telepathy"], "unknown system 'telepathy'"),
+    (["--preset", "huge"], "unknown policy preset 'huge'"),
+    (["--demos", "3", "--max-attempts", "2"], "below --demos 3"),
+])
+def test_bad_arguments_get_one_line(args, message, tmp_path: Path) -> None:
+    result = CliRunner().invoke(app, ["bench", "policy", "--out", str(tmp_path), *args])
+    assert result.exit_code == 2 and message in result.output
+
+
+@pytest.mark.slow
+def test_bench_policy_trains_rolls_out_and_reports_in_the_papers_order(pick_place_demos: Path, tmp_path: Path) -> None:
+    """The two recorded demonstrations stand in the bench's folder, so it trains and rolls out without recording."""
+    import shutil
+
+    out = tmp_path / "bench"
+    shutil.copytree(pick_place_demos, out / "pick_place" / "type_guided" / "demos.zarr")
+    result = CliRunner().invoke(app, [
+        "bench", "policy", "--tasks", "pick_place", "--systems", "type_guided", "--demos", "2", "--rollouts", "2",
+        "--preset", "ci", "--seed", "0", "--json", "--steps", "10", "--width", "160", "--height", "120",
+        "--rollout-seconds", "1", "--threads", "1", "--out", str(out)])
+    assert result.exit_code == 0, result.output
+    assert "reusing the 2 demonstrations" in result.output and "retrieving the plans" not in result.output
+    rows = json.loads(result.output.strip().splitlines()[-1])["results"]
+    assert rows == [{"task": "pick_place", "system": "type_guided", "successes": 0, "rollouts": 2, "demos": 2,
+                     "train_s": rows[0]["train_s"]}] and rows[0]["train_s"] > 0
+    assert "| Pick and Place | type_guided | 0/2 | 10 | 2 |" in result.output  # the paper's count beside ours
+    report = json.loads((out / "results.json").read_text())
+    assert report["rollout_seeds"] == [6, 7]  # after the 3 x 2 seeds the demonstrations may use
+    assert [r["seed"] for r in report["details"][0]["rollouts"]] == [6, 7]
+    assert len(list((out / "pick_place" / "type_guided" / "videos").glob("*.mp4"))) == 2
+
+
+def test_a_system_without_its_demonstrations_gets_a_dash() -> None:
+    from typetele.policy.bench import markdown_table
+
+    rows = [{"task": "scissors", "system": "type_guided", "successes": 7, "rollouts": 10, "demos": 20, "train_s": 9.5},
+            {"task": "scissors", "system": "retargeting", "successes": None, "rollouts": 0, "demos": 0,
+             "train_s": None}]
+    table = markdown_table(rows).splitlines()
+    assert table[2] == "| Use Scissors | type_guided | 7/10 | 9 | 20 | 10 | - |"
+    assert table[3] == "| Use Scissors | retargeting | - | - | 0 | - | - |"
+
+
+@pytest.mark.slow
+def test_the_collector_records_only_successful_demonstrations(tmp_path: Path) -> None:
+    """The baseline on pick_place seed 0: its trial (the experiment's own path) decides whether it is recorded."""
+    from typetele.policy.demos import DemoCollector, DemoSettings
+    from typetele.record.reader import DatasetReader
+
+    from .conftest import PICK_PLACE_PLAN
+
+    said: list[str] = []
+    collector = DemoCollector({"pick_place": PICK_PLACE_PLAN}, DemoSettings(width=160, height=120))
+    try:
+        result = collector.collect("pick_place", "retargeting", 1, tmp_path / "d.zarr", seed=0, max_attempts=1,
+                                   log=said.append)
+    finally:
+        collector.close()
+    assert result.tried == [0] and DatasetReader(tmp_path / "d.zarr").num_episodes == len(result.demo_seeds)
+    if result.demo_seeds:  # the baseline succeeded: one whole, successful episode
+        assert result.complete and "demonstration 1/1 recorded" in said[-1]
+    else:
+        assert not result.complete and "the trial failed; not recorded" in said[-1]
