@@ -78,14 +78,30 @@ class NameResolver:
         Raises:
             UnknownNameError: nothing in the library is close enough; lists the valid ids.
         """
+        return self.resolve_noted(text)[0]
+
+    def resolve_noted(self, text: str) -> tuple[str | None, str | None]:
+        """``(id, note)``: the id named by ``text`` (``None`` for "no type") and, when ``text`` is not
+        exactly a type's name or id (a near miss such as ``thick_cylinder_grip``), a note naming the
+        closest valid id it was read as.
+
+        Raises:
+            UnknownNameError: nothing in the library is close enough; lists the valid ids.
+        """
         if self.is_no_type(text):
-            return None
+            return None, None
         stripped = " ".join(_words(_REMARK.sub("", f" {text.strip()}"))) or " ".join(_words(text))
         full = " ".join(_words(text))
         for candidate in (stripped, full):
             for entry in self._entries:
                 if candidate in entry.keys:
-                    return entry.type_id
+                    return entry.type_id, None
+        best = self._closest(stripped, full)
+        if best is None:
+            raise UnknownNameError("manipulation type name", text.strip(), self._valid)
+        return best, f"{text.strip()!r} is not a type name or id; read as the closest valid id {best!r}"
+
+    def _closest(self, stripped: str, full: str) -> str | None:
         best, best_score = None, 0.0
         for candidate in dict.fromkeys([stripped, full]):
             words = _core(candidate.split())
@@ -93,9 +109,7 @@ class NameResolver:
                 score = self._score(candidate, words, entry)
                 if score > best_score:
                     best, best_score = entry.type_id, score
-        if best is None or best_score < MIN_SCORE:
-            raise UnknownNameError("manipulation type name", text.strip(), self._valid)
-        return best
+        return best if best is not None and best_score >= MIN_SCORE else None
 
     @staticmethod
     def _score(candidate: str, words: frozenset[str], entry: _Entry) -> float:

@@ -25,7 +25,7 @@ from typetele.errors import UnknownNameError
 from typetele.retrieval.errors import ParseError
 from typetele.retrieval.names import NameResolver
 
-_MARKUP = re.compile(r"[*_`#>]+")
+_MARKUP = re.compile(r"[*`#>]+|(?<![A-Za-z0-9])_+|_+(?![A-Za-z0-9])")  # markdown, not the _ inside an id
 _TYPES_HEADER = re.compile(r"the\s+types?\s+(?:in|for|of)\s+each\s+step\s+(?:are|is)\s*:?", re.IGNORECASE)
 _COUNT = re.compile(r"divided\s+into\s+(\d+)\s+steps?", re.IGNORECASE)
 _STEP = re.compile(r"^\s*[-•]?\s*step\s*(\d+)\s*[:.)\-–]\s*", re.IGNORECASE | re.MULTILINE)
@@ -79,10 +79,10 @@ class AnswerParser:
         """
         if not isinstance(answer, str) or not answer.strip():
             raise ParseError("the answer is empty")
+        self._notes: list[str] = []
         data = _find_json(answer)
-        if data is not None:
-            return self._from_json(data)
-        return self._from_text(answer)
+        parsed = self._from_json(data) if data is not None else self._from_text(answer)
+        return ParsedAnswer(parsed.steps, parsed.format, [*self._notes, *parsed.warnings])
 
     # ------------------------------------------------------------------ text
     def _from_text(self, answer: str) -> ParsedAnswer:
@@ -156,11 +156,14 @@ class AnswerParser:
     def _resolve(self, name: str, previous: str | None, where: str) -> str | None:
         name = _clean(name)
         try:
-            return self.resolver.resolve(name)
+            type_id, note = self.resolver.resolve_noted(name)
         except UnknownNameError as exc:
             if previous is not None and _CONTINUE.search(name):
                 return previous
             raise ParseError(f"{where}: {exc}") from exc
+        if note:
+            getattr(self, "_notes", []).append(f"{where}: {note}")
+        return type_id
 
 
 def _find_json(answer: str) -> Any | None:
