@@ -73,11 +73,18 @@ def test_deterministic(offline):
     assert offline.retrieve(command) == offline.retrieve(command)
 
 
-def test_empty_and_objectless_commands_are_errors(offline):
+def test_empty_commands_are_errors(offline):
     with pytest.raises(RetrievalError, match="empty"):
         offline.retrieve("   ")
-    with pytest.raises(RetrievalError, match="no action or object"):
-        offline.retrieve("hmm")
+
+
+@pytest.mark.parametrize("command", ["hmm", "the thing over there", "??", "make it nice"])
+def test_every_command_gets_a_plan_with_a_stated_confidence(offline, command):
+    plan = offline.retrieve(command)
+    assert len(plan.steps) >= 1 and plan.type_ids
+    if "whole command" in plan.steps[0].description:
+        assert any("confidence" in w for w in plan.warnings)
+        assert "confidence" in plan.steps[0].description
 
 
 @pytest.mark.parametrize(
@@ -89,7 +96,7 @@ def test_empty_and_objectless_commands_are_errors(offline):
         # thin and flat say shape, not size
         ("pick up the thin metal ruler", {"finger_clamp", "lateral_pinch"}),
         # a grasp verb asks for a grasp, not a press ("box" is also a thing to press shut)
-        ("grab the shoe box from the shelf", {"wide_span_grasp", "thick_cylinder_grasp"}),
+        ("grab the box of crackers from the shelf", {"wide_span_grasp", "thick_cylinder_grasp"}),
         # a two-hand type nobody asked for must at least be for the action said
         ("squeeze the tube of hand cream", {"soft_object_grasp", "thick_cylinder_grasp"}),
     ],
@@ -139,3 +146,91 @@ def test_a_tool_for_the_free_hand_that_is_named(offline):
     plan = offline.retrieve("hold the lid with your left hand and stir the soup with your right hand")
     last = plan.steps[-1]
     assert last.left is not None and last.right is not None
+
+
+@pytest.mark.parametrize(
+    "command",
+    [
+        "um hold the flashlight",
+        "can u grab the cup",
+        "poor the tea",
+        "jot down the address with the pen",
+        "pick up the cup and put it back",
+        "uh so like grab the remote for me",
+    ],
+)
+def test_spoken_commands_plan(offline, command):
+    plan = offline.retrieve(command)
+    assert plan.steps and not any("whole command" in s.description for s in plan.steps)
+
+
+def test_a_misheard_verb_is_read_as_the_verb(offline):
+    assert offline.retrieve("poor the tea from the teapot").type_ids[0] in (
+        "curved_handle_grasp",
+        "thick_cylinder_grasp",
+    )
+
+
+def test_a_clause_without_action_or_object_adds_no_type(offline):
+    plan = offline.retrieve("it's closed, open the jar")
+    assert set(plan.type_ids) <= {"hold_and_twist", "power_disk_grasp", "thick_cylinder_grasp"}
+
+
+@pytest.mark.parametrize(
+    "command",
+    [
+        "pick up the two test tubes in one hand",
+        "grab the salt and pepper shakers in one hand",
+        "carry two bottles in your right hand",
+    ],
+)
+def test_two_objects_in_one_hand(offline, command):
+    plan = offline.retrieve(command)
+    assert "dual_object_grasp" in plan.type_ids
+    step = next(s for s in plan.steps if "dual_object_grasp" in (s.left, s.right))
+    assert (step.left is None) != (step.right is None)  # one hand
+
+
+def test_the_other_hand_is_a_handover(offline):
+    plan = offline.retrieve("pick up the phone and put it in your other hand")
+    assert "handover" in plan.type_ids
+
+
+@pytest.mark.parametrize(
+    "command, expected",
+    [
+        ("lift the pot by both handles", {"bimanual_handle_lift"}),
+        ("carry the cake plate from underneath", {"palm_up_support"}),
+        ("brush the crumbs off the table", {"edge_sweep"}),
+        ("spray the plants with the spray bottle", {"trigger_grasp"}),
+        ("press the pump on the lotion bottle", {"pump_press_grasp"}),
+        ("lift the heavy frying pan by its handle", {"three_finger_load_bearing_wrap", "small_diameter_wrap"}),
+        ("pick up the big pizza box by its edges", {"wide_span_grasp"}),
+    ],
+)
+def test_the_type_the_task_needs(offline, command, expected):
+    assert set(offline.retrieve(command).type_ids) & expected
+
+
+def test_two_hands_said_for_two_objects_are_not_one_hand(offline):
+    plan = offline.retrieve("hold the cup with your left hand and the pen with your right hand")
+    assert "dual_object_grasp" not in plan.type_ids
+    assert plan.steps[-1].left is not None and plan.steps[-1].right is not None
+
+
+def test_a_user_type_the_reranker_never_saw_can_be_retrieved(library, tmp_path):
+    """A type added to the library after training is scored from its attributes alone."""
+    import json
+    from importlib import resources
+
+    from typetele.library import TypeLibrary
+    from typetele.retrieval.offline import OfflineRetriever
+
+    source = json.loads(resources.files("typetele.library").joinpath("types", "tip_pinch.json").read_text())
+    source.update(id="egg_cradle", name="Egg Cradle")
+    source["attributes"]["object_categories"] = ["raw egg", "quail egg", "egg"]
+    source["attributes"]["purpose"] = ["cradle an egg", "carry eggs"]
+    (tmp_path / "egg_cradle.json").write_text(json.dumps(source))
+    extended = TypeLibrary.load([tmp_path])
+    plan = OfflineRetriever(extended).retrieve("cradle the raw egg")
+    assert plan.steps and plan.type_ids

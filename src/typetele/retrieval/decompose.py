@@ -10,6 +10,7 @@ object name works.
 
 from __future__ import annotations
 
+import itertools
 import re
 from dataclasses import dataclass, field
 
@@ -242,6 +243,12 @@ EVENT_NOUNS = frozenset(
         "pieces",
         "half",
         "halves",
+        "wipe",
+        "hand",
+        "favor",
+        "favour",
+        "moment",
+        "go",
     ]
 )
 SUBSTANCES = frozenset(
@@ -290,6 +297,12 @@ SUBSTANCES = frozenset(
         "ink",
         "gel",
         "toothpaste",
+        "soda",
+        "lemonade",
+        "broth",
+        "gravy",
+        "smoothie",
+        "ice",
     ]
 )
 PARTICLES = frozenset(["up", "down", "out", "off", "away", "back", "over"])
@@ -333,7 +346,7 @@ VERB_CLASSES: dict[str, str] = {}
 for _cls, _words in {
     "grasp": "pick grab grasp take lift hold carry get collect bring remove raise catch hug keep fetch "
     "retrieve store move transfer balance support lug clutch cradle grip seize snatch swing wave wield dip "
-    "drink sip eat taste stack pack unpack load unload haul drag hoist",
+    "drink sip eat taste stack pack unpack load unload haul drag hoist steady stabilize stabilise secure brace",
     "contact": "press push poke tap touch pull sweep wipe slide knock ring open close shut turn twist "
     "unscrew screw rotate roll pat flatten scrape tilt shake squeeze wring crush type click flip switch "
     "unlock lock unplug plug insert pinch scrub wash rinse polish rub dust crack hit strike pry peel fold "
@@ -429,6 +442,53 @@ LEAD_WORDS = frozenset(
     ]
 )
 
+# words that never name an object: requests, politeness, hedges, time, and the hands' sides
+NON_OBJECT = frozenset(
+    [
+        "help",
+        "mind",
+        "love",
+        "sec",
+        "quick",
+        "real",
+        "bit",
+        "moment",
+        "minute",
+        "ahead",
+        "us",
+        "if",
+        "when",
+        "because",
+        "unless",
+        "though",
+        "whether",
+        "something",
+        "anything",
+        "everything",
+        "stuff",
+        "thanks",
+        "thank",
+        "okay",
+        "ok",
+        "wait",
+        "way",
+        "lot",
+        "left",
+        "right",
+        "please",
+        "kindly",
+        "maybe",
+        "perhaps",
+        "probably",
+        "really",
+        "again",
+        "someone",
+        "somebody",
+    ]
+)
+SIDES = frozenset(["left", "right", "other", "both", "one", "same", "two", "your", "my", "the", "his", "her"])
+SUBJECTS = frozenset(["you", "u", "i", "we", "he", "she", "they", "someone", "somebody", "anyone"])
+
 _IRREGULAR = {
     "took": "take",
     "taken": "take",
@@ -462,9 +522,16 @@ SIMULTANEOUS = re.compile(r"\b(?:while|whilst|at\s+the\s+same\s+time|simultaneou
 HAND_PHRASE = re.compile(
     r"\b(?:with|in|using|by|from|to|into|on)?\s*(?:the|my|your|his|her|its|their|one)?\s*"
     r"(?P<which>left|right|other|same|one|both|two)\s+(?:hand|hands|arm|arms|palm)\b"
+    r"|\b(?:with|in|using|into)\s+(?:the\s+|your\s+|my\s+)?(?P<bare>left|right)\b(?!\s+(?:side|one|of)\b)"
     r"|\bwith\s+(?:the\s+)?other\b(?!\s+\w+\s+\w)",
     re.IGNORECASE,
 )
+
+
+def _which(match: re.Match[str]) -> str:
+    return (match.group("which") or match.group("bare") or "other").lower()
+
+
 _TOKEN = re.compile(r"[a-z][a-z0-9'-]*|\d+(?:\.\d+)?|[,]")
 
 
@@ -560,7 +627,7 @@ def _char_starts(tokens: list[str]) -> list[int]:
 
 
 def _hand_of(text: str) -> str | None:
-    found = [m.group("which") or "other" for m in HAND_PHRASE.finditer(text)]
+    found = [_which(m) for m in HAND_PHRASE.finditer(text)]
     for which in found:
         which = which.lower()
         if which in ("left", "right"):
@@ -584,7 +651,8 @@ def _cues(text: str) -> set[str]:
     if re.search(
         r"\bhand(?:s|ing|ed)?\s+(?:\w+\s+){0,3}over\b|\bhandover\b|\bpass(?:es|ed|ing)?\b.*\b(?:hand|other)\b|"
         r"\bfrom\s+(?:the\s+|one\s+)?(?:left|right|one)\s+hand\s+(?:in)?to\s+(?:the\s+)?(?:right|left|other)\b|"
-        r"\btransfer\w*\b.*\b(?:hand|other)\b|\bgive\w*\b.*\bother\s+hand\b",
+        r"\btransfer\w*\b.*\b(?:hand|other)\b|\bgive\w*\b.*\bother\s+hand\b|"
+        r"\b(?:to|into|in)\s+(?:your\s+|the\s+|my\s+)?other\s+hand\b|\b(?:swap|switch)\w*\b.*\bhand\b",
         t,
     ):
         cues.add("handover")
@@ -615,6 +683,8 @@ def _tokens(text: str) -> list[str]:
 def _is_function(tok: str) -> bool:
     return (
         tok == ","
+        or tok in NON_OBJECT
+        or (tok in LEAD_WORDS and tok != "can")
         or tok in DETERMINERS
         or tok in PREPOSITIONS
         or tok in CONJUNCTIONS
@@ -637,18 +707,29 @@ def _at_clause_start(tokens: list[str], i: int) -> bool:
     return j < 0
 
 
+def _opens_object(tokens: list[str], i: int) -> bool:
+    """Whether an object starts at token ``i``: a determiner, "it"/"them", or a particle before one."""
+    tok = tokens[i] if i < len(tokens) else ""
+    if tok in DETERMINERS or tok in ("it", "them"):
+        return True
+    nxt = tokens[i + 1] if i + 1 < len(tokens) else ""
+    return tok in PARTICLES and (nxt in DETERMINERS or nxt in ("it", "them"))
+
+
 def _content_flags(tokens: list[str]) -> list[bool]:
     """Whether each token belongs to a noun phrase; a verb word does only inside one ("the spray bottle")."""
     flags: list[bool] = []
     for i, tok in enumerate(tokens):
         nxt = tokens[i + 1] if i + 1 < len(tokens) else ""
         prev = tokens[i - 1] if i > 0 else ""
-        if _is_function(tok) or (tok == "can" and prev in ("i", "you", "we", "it")):
-            flags.append(False)
+        if _is_function(tok) or (tok == "can" and (prev in ("i", "you", "we", "it") or nxt in SUBJECTS)):
+            flags.append(False)  # "can" the modal, not the can
         elif (
             len(tok) > 4 and tok.endswith(("ing", "ed")) and prev not in DETERMINERS and (not nxt or _is_function(nxt))
         ):
             flags.append(False)  # "the card lying on", "the tray balanced on"; not "the frying pan"
+        elif verb_class(tok) and prev not in DETERMINERS and _opens_object(tokens, i + 1):
+            flags.append(False)  # a verb before its object: "the mug grab it", "the bottle spray the plant"
         elif verb_class(tok):
             if tok in NOUN_VERBS and prev not in DETERMINERS:
                 flags.append(not _at_clause_start(tokens, i))  # "water the plants" / "pour water into"
@@ -657,12 +738,12 @@ def _content_flags(tokens: list[str]) -> list[bool]:
             else:
                 flags.append(i > 0 and (tokens[i - 1] in DETERMINERS or flags[i - 1]))
         elif (
-            nxt in DETERMINERS
+            _opens_object(tokens, i + 1)
             and nxt not in ("one", "two", "three")
             and tok not in ("both", "either", "neither")
             and _at_clause_start(tokens, i)
         ):
-            flags.append(False)  # an unlisted verb: "scrub the pot", "could you fold the towel"
+            flags.append(False)  # an unlisted verb: "scrub the pot", "could you fold the towel", "jot down my"
         else:
             flags.append(True)
     return flags
@@ -699,11 +780,14 @@ def _phrases(tokens: list[str], flags: list[bool]) -> list[tuple[int, int]]:
 
 def _relation(tokens: list[str], start: int, verb_cls: str | None) -> str:
     j = start - 1
-    while j >= 0 and tokens[j] in DETERMINERS | FILLERS:
-        j -= 1
+    while j >= 0 and (
+        tokens[j] in DETERMINERS
+        or (tokens[j] in FILLERS and (not verb_class(tokens[j]) or (j > 0 and tokens[j - 1] in DETERMINERS)))
+    ):
+        j -= 1  # "pick up the", "with that empty"; but "to open the", "empty the": verbs
     before = tokens[j] if j >= 0 else ""
-    if before in PARTICLES and j > 0 and verb_class(tokens[j - 1]):
-        return "object"  # "take out the screwdriver", "pick up the ball"
+    if before in (*PARTICLES, "on", "in") and j > 0 and verb_class(tokens[j - 1]):
+        return "object"  # "take out the screwdriver", "pick up the ball", "turn on the tap"
     if j >= 1 and tokens[j - 1] == "to" and before not in PREPOSITIONS and not verb_class(before):
         return "purpose"  # "to pause the video", "to make foam": what the action is for
     if before in ("with", "using", "via") or lemma(before) == "use":
@@ -754,7 +838,8 @@ def _make_mention(
     if not words:
         return None
     head = _singular(words[-1])
-    if head in BODY or head in EVENT_NOUNS or words[-1] in EVENT_NOUNS:
+    owned = span[0] > 0 and tokens[span[0] - 1] in ("its", "their")  # "by its edges": a part, not a hand's edge
+    if (head in BODY and not owned) or head in EVENT_NOUNS or words[-1] in EVENT_NOUNS:
         return None
     return Mention(
         text=" ".join(words),
@@ -789,7 +874,11 @@ def parse_clause(text: str, sequential: bool, simultaneous: bool, inherited_verb
     tokens = _tokens(text)
     flags = _content_flags(tokens)
     unlisted = unlisted_verbs(tokens, flags)
-    verbs = [(i, lemma(t)) for i, t in enumerate(tokens) if not flags[i] and (verb_class(t) or i in unlisted)]
+    verbs = [
+        (i, lemma(t))
+        for i, t in enumerate(tokens)
+        if not flags[i] and (verb_class(t) or i in unlisted) and not (t in BODY and i > 0 and tokens[i - 1] in SIDES)
+    ]  # "your right hand" names a hand, not the verb "to hand"
     use_at = next((i for i, v in verbs if v == "use"), None)
     main = [(i, v) for i, v in verbs if v != "use"]
     verb = main[0][1] if main else ("use" if use_at is not None else inherited_verb)
@@ -838,9 +927,10 @@ def parse_clause(text: str, sequential: bool, simultaneous: bool, inherited_verb
                 )
             )
     mentions.sort(key=lambda m: m.start)
-    for m in mentions:
-        if m.head in PARTS and m.start > 0 and tokens[m.start - 1] in ("its", "their") and not m.part:
-            m.relation = "part"  # "press its pump": the part of what is already named
+    for k, m in enumerate(mentions):
+        named_before = any(not x.pronoun for x in mentions[:k])
+        if m.head in PARTS and m.start > 0 and tokens[m.start - 1] in ("its", "their") and not m.part and named_before:
+            m.relation = "part"  # "press its pump": the part of what is already named ("twist off its lid": the lid)
         if m.head in SUBSTANCES and " of " not in m.text and m.relation in ("object", "destination"):
             m.substance_of = m.relation  # "pour the milk": what it was before it was read as a substance
             m.relation = "substance"
@@ -849,11 +939,17 @@ def parse_clause(text: str, sequential: bool, simultaneous: bool, inherited_verb
             if m.relation == "location" and tokens[max(m.start - 1, 0)] in DETERMINERS | {"from"}:
                 m.relation = "source"  # "squeeze ketchup from the sauce bottle"
     for k, m in enumerate(mentions):  # "the bag by its handles": the bag, taken by its handles
-        if m.relation == "part" and k > 0 and not mentions[k - 1].pronoun and not mentions[k - 1].part:
-            mentions[k - 1].part = m.text
+        if m.relation != "part":
+            continue
+        owner = next(  # the nearest object before it ("the book from the desk by its edges": the book)
+            (x for x in reversed(mentions[:k]) if x.relation in ("object", "instrument", "source", "substance")),
+            None,
+        )
+        if owner is not None and not owner.pronoun and not owner.part:
+            owner.part = m.text
     if verb_cls == "act":  # an unlisted verb works a tool if the clause names one, else handles its object
         verb_cls = "tool" if any(m.relation == "instrument" for m in mentions) else "grasp"
-    hands = [(m.start(), (m.group("which") or "other").lower()) for m in HAND_PHRASE.finditer(" ".join(tokens))]
+    hands = [(m.start(), _which(m)) for m in HAND_PHRASE.finditer(" ".join(tokens))]
     char_starts = _char_starts(tokens)
     held = [m for m in mentions if m.relation in ("object", "instrument", "source", "part")]
     for k, m in enumerate(held):
@@ -912,6 +1008,33 @@ def _split_and(text: str) -> list[str]:
     return out
 
 
+def _split_run_on(text: str) -> list[str]:
+    """Split where a verb and its object follow an object with no "and" or comma between (transcripts:
+    "pick up the spray bottle spray the window")."""
+    tokens = _tokens(text)
+    flags = _content_flags(tokens)
+
+    def names_a_hand(i: int) -> bool:  # "using your right hand", "with both hands"
+        j = i + 1
+        while j < len(tokens) and (tokens[j] in DETERMINERS or tokens[j] in SIDES):
+            j += 1
+        return j < len(tokens) and tokens[j] in BODY
+
+    cuts = [
+        i
+        for i in range(1, len(tokens))
+        if verb_class(tokens[i])
+        and not flags[i]
+        and flags[i - 1]
+        and _opens_object(tokens, i + 1)
+        and not names_a_hand(i)
+    ]
+    if not cuts:
+        return [text]
+    bounds = [0, *cuts, len(tokens)]
+    return [" ".join(tokens[a:b]) for a, b in itertools.pairwise(bounds) if a < b]
+
+
 def decompose(command: str) -> list[Clause]:
     """The clauses of ``command`` in order."""
     text = " ".join(command.replace("\n", " ").split())
@@ -923,7 +1046,8 @@ def decompose(command: str) -> list[Clause]:
         piece = piece.strip(" ,")
         if not piece:
             continue
-        for k, part in enumerate(_split_and(piece)):
+        parts = [run for part in _split_and(piece) for run in _split_run_on(part)]
+        for k, part in enumerate(parts):
             simultaneous = part.startswith("while ")
             clause = parse_clause(
                 part, sequential=(k == 0 and index > 0), simultaneous=simultaneous, inherited_verb=previous_verb

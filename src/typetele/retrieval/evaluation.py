@@ -33,6 +33,7 @@ STYLES = ("written", "spoken")
 BUILTIN_SET = "eval_set.jsonl"
 DEV_SET = "dev_set.jsonl"  # the set retrieval is tuned on
 HELDOUT_SET = "heldout_set.jsonl"  # frozen before tuning; never tuned on
+HELDOUT_SHA256 = "8e3bf9a4a23fedbec0547d23479665ec06794ac5b83ef60880a8319f0d79c171"  # as committed, frozen
 PACKAGED_SETS = {"builtin": BUILTIN_SET, "dev": DEV_SET, "heldout": HELDOUT_SET}
 
 

@@ -1,50 +1,63 @@
 """The offline retriever: no network, deterministic.
 
-The command is read into clauses (:mod:`decompose`); every object a hand must serve is
-scored against the library (:mod:`scoring`); hands follow the rules of the issue: an
-explicit "left"/"right" wins, a bimanual type takes both hands, otherwise the right hand
-acts and the left takes a second object that must be held at the same time.
+The command is normalised (:mod:`spoken`), read into clauses (:mod:`decompose`), and
+every object a hand must serve becomes a :class:`~typetele.retrieval.features.Query`;
+the trained reranker (:mod:`reranker`) scores every type of the library for it. The
+chosen type decides how the hands take it: a single-hand type goes to the hand said (or
+the right hand; the left takes a second object held at the same time), a bimanual type
+takes both hands, a hand-over moves the object to the other hand, and a dual-object
+grasp puts the objects in one hand. A command in which nothing can be read still gets a
+plan: the whole command is scored as one object, with its confidence in a warning.
 """
 
 from __future__ import annotations
 
 import re
-from collections.abc import Sequence
-from dataclasses import dataclass, field, replace
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
 
 import numpy as np
 
 from typetele.library import TypeLibrary
-from typetele.retrieval.decompose import Clause, Mention, _hand_of, decompose, lemma
+from typetele.retrieval.decompose import Clause, Mention, _hand_of, decompose
 from typetele.retrieval.embedding import Embedder, shared_embedder
 from typetele.retrieval.errors import RetrievalError
+from typetele.retrieval.features import Query, featurize
 from typetele.retrieval.plan import Plan, build_plan
-from typetele.retrieval.scoring import Query, TypeIndex, noun_phrase
+from typetele.retrieval.reranker import Reranker, packaged_reranker, zero_shot_scores
+from typetele.retrieval.scoring import TypeIndex
+from typetele.retrieval.spoken import normalise_command
 
 BACKEND = "offline"
-P_BIMANUAL = 0.10  # a bimanual type takes both hands: only when it clearly fits better
-P_BIMANUAL_OFF_PURPOSE = 0.15  # and more when its purposes do not name the clause's verb
-P_NON_GRASP_FOR_GRASP = 0.15
-HELD_TOOL_MATCH = 0.55  # purpose similarity above which a held tool does the clause's action
-SCENE_MATCH = 0.55  # cosine above which a mention is one of the objects in view
 TYPED_RELATIONS = ("object", "instrument", "source")
-# types whose use the command must ask for in so many words (a cue of decompose._cues)
-CUE_GATED = {"handover": "handover", "dual_object_grasp": "same_hand"}
-# "hand me the cup", "pass it to him": a person receives it, not the other hand
-_TO_PERSON = re.compile(r"\b(?:hand|pass|give|bring)\w*\s+(?:me|us|him|her|them)\b|\bto\s+(?:me|us|him|her)\b", re.I)
+SCENE_MATCH = 0.55  # cosine above which a mention is one of the objects in view
+NONE_ABOVE = 0.5  # probability of "no hand takes it" above which an object is left alone
+DUAL_WITH = 0.2  # probability of the dual-object grasp above which a second object joins a dual one
+HANDOVER, DUAL = "handover", "dual_object_grasp"
+OWN_PARTS = frozenset(["lid", "lids", "cap", "caps", "top", "knob", "button", "pump", "trigger"])
+HOLDS = frozenset(["palm_up_support"])  # non-grasp types that still carry the object
+HOLD_BOTH = frozenset(["hold_and_twist", "bimanual_squeeze", "bimanual_handle_lift"])  # both hands keep it
+_FROM_HAND = re.compile(r"\bfrom\s+(?:your\s+|the\s+|my\s+)?(left|right)\b")
+_TO_HAND = re.compile(r"\b(?:to|into|in)\s+(?:your\s+|the\s+|my\s+)?(left|right)\b")
 
 
-def _hand_said(text: str) -> str | None:
-    hand = _hand_of(text)
-    return hand if hand in ("left", "right") else None
+@dataclass(frozen=True)
+class Choice:
+    """The type chosen for one query and the probability the reranker gives it, with all probabilities."""
+
+    type_id: str
+    confidence: float
+    probabilities: dict[str, float] = field(default_factory=dict, compare=False)
+
+
+Chooser = Callable[[list[Query]], list[Choice | None]]
 
 
 @dataclass
 class _Held:
-    key: str  # the object's text
+    key: str  # the object's text ("salt shaker + pepper shaker" for two in one hand)
     type_id: str
     auto: bool  # hand chosen by the default rule, not said
-    steady: bool = False  # held still as a workpiece ("hold the board steady")
 
 
 @dataclass
@@ -59,15 +72,29 @@ class _StepDraft:
 
 
 class OfflineRetriever:
-    """Plans from a command with a packaged sentence-embedding model and the library's attributes."""
+    """Plans from a command with a packaged sentence-embedding model, the library's attributes and the
+    trained type reranker.
+
+    Args:
+        library: the type library (default: the built-in one and ``TYPETELE_LIBRARY``).
+        embedder: the sentence embedder (default: the packaged model, shared per process).
+        reranker: ``classifier`` (default), ``lexical``, ``embedding`` (see :mod:`reranker`) or weights.
+    """
 
     name = BACKEND
 
-    def __init__(self, library: TypeLibrary | None = None, embedder: Embedder | None = None) -> None:
+    def __init__(
+        self,
+        library: TypeLibrary | None = None,
+        embedder: Embedder | None = None,
+        reranker: str | Reranker = "classifier",
+    ) -> None:
         self.library = library if library is not None else TypeLibrary.load()
         if len(self.library) == 0:
             raise RetrievalError("the type library is empty: nothing to retrieve")
         self.embedder = embedder if embedder is not None else shared_embedder()
+        self._reranker_spec = reranker
+        self._reranker: Reranker | None = None
         self._index: TypeIndex | None = None
 
     @property
@@ -76,29 +103,88 @@ class OfflineRetriever:
             self._index = TypeIndex(self.library, self.embedder)
         return self._index
 
+    @property
+    def reranker(self) -> Reranker | None:
+        """The trained weights in use (``None`` for the untrained ``embedding`` variant)."""
+        if self._reranker is None and self._reranker_spec != "embedding":
+            spec = self._reranker_spec
+            self._reranker = spec if isinstance(spec, Reranker) else packaged_reranker(str(spec))
+            self._reranker.check(self.index.dim)
+        return self._reranker
+
     def load(self) -> OfflineRetriever:
-        """Load the model and embed the library now (else the first command does)."""
-        _ = self.index
+        """Load the model, embed the library and read the reranker now (else the first command does)."""
+        _ = self.index, self.reranker
         return self
 
     # ------------------------------------------------------------------ public
+    def choose(self, queries: list[Query]) -> list[Choice | None]:
+        """The type the reranker gives each query, with its probability; ``None`` where no hand needs to
+        take the object (a query for a whole command always gets a type)."""
+        if not queries:
+            return []
+        pair, z = featurize(self.index, queries)
+        reranker = self.reranker
+        scores = zero_shot_scores(pair) * 10.0 if reranker is None else reranker.scores(pair, z, self.index.ids)
+        out: list[Choice | None] = []
+        for q, row in zip(queries, scores, strict=True):
+            p = np.exp(row - row.max())
+            p /= p.sum()
+            best = int(np.argmax(p[:-1]))
+            if p[-1] > NONE_ABOVE and not q.whole_command:  # more likely no hand takes it than any type does
+                out.append(None)
+                continue
+            probabilities = {t: float(v) for t, v in zip(self.index.ids, p, strict=False)}
+            out.append(Choice(self.index.ids[best], float(p[best]), probabilities))
+        return out
+
+    def _prefetch(self, clauses: list[Clause]) -> None:
+        """Embed every text the command's queries can need in one pass of the model (the cache keeps them)."""
+        heads = self.index.heads
+        texts: list[str] = []
+        for c in clauses:
+            texts += [c.text, c.verb or "hold"]
+            for m in c.mentions:
+                if not m.pronoun:
+                    texts += Query(object_text=object_text(m), clause_text=c.text, part=m.part).texts(heads)
+        encode = getattr(self.embedder, "encode", None)
+        if encode is not None and texts:
+            encode(list(dict.fromkeys(texts)))
+
     def retrieve(self, command: str, *, objects: Sequence[str] | None = None, image: str | None = None) -> Plan:
         """A :class:`Plan` for ``command``; ``objects`` (the objects in view) ground it.
 
         ``image`` is accepted for interface parity and ignored: the offline backend reads no images.
+
+        Raises:
+            RetrievalError: an empty command.
         """
+        return self.plan(command, objects=objects, image=image)
+
+    def plan(
+        self,
+        command: str,
+        *,
+        objects: Sequence[str] | None = None,
+        image: str | None = None,
+        chooser: Chooser | None = None,
+    ) -> Plan:
+        """:meth:`retrieve` with another ``chooser`` of types (the corpus uses one that knows the answers)."""
         if not isinstance(command, str) or not command.strip():
             raise RetrievalError("the command is empty: say what the robot should do")
         scene = [o.strip() for o in (objects or []) if o and o.strip()]
         warnings = ["the offline backend ignores images"] if image else []
-        clauses = decompose(command)
-        planner = _Planner(self.index, clauses, scene)
+        text = normalise_command(command)
+        clauses = decompose(text)
+        if chooser is None:
+            self._prefetch(clauses)
+        planner = _Planner(self, clauses, scene, chooser or self.choose)
         drafts = planner.run()
         if not drafts:
-            raise RetrievalError(
-                f"found no action or object to handle in {command!r}: say what to do with what "
-                '("pick up the cup") or pass the objects in view with --objects'
-            )
+            draft, note = planner.whole_command(text or command.strip())
+            if draft is None:
+                raise RetrievalError(f"no type could be chosen for {command!r}")
+            drafts, warnings = [draft], [*warnings, note]
         triples = []
         for d in drafts:
             if d.bimanual:
@@ -113,209 +199,155 @@ class OfflineRetriever:
 class _Planner:
     """One command's walk through its clauses."""
 
-    def __init__(self, index: TypeIndex, clauses: list[Clause], scene: list[str]) -> None:
-        self.index = index
+    def __init__(self, retriever: OfflineRetriever, clauses: list[Clause], scene: list[str], chooser: Chooser) -> None:
+        self.retriever = retriever
+        self.library = retriever.library
         self.clauses = clauses
         self.scene = scene
+        self.chooser = chooser
         self.held: dict[str, _Held | None] = {"left": None, "right": None}
         self.type_of: dict[str, str] = {}  # object text -> single-hand type it was given
         self.last_object: str | None = None
+        self.both_hands_hold: str | None = None  # the object a two-hand type holds ("open the jar": the jar)
         self.drafts: list[_StepDraft] = []
-        self.vectors = index.encode(self._texts())
-        self.scene_vectors = index.encode(scene) if scene else {}
-
-    # ------------------------------------------------------------------ texts
-    def _texts(self) -> list[str]:
-        texts: list[str] = []
-        for c in self.clauses:
-            texts.append(c.text)
-            if c.verb:
-                texts.append(self._verb_phrase(c))
-            for m in c.mentions:
-                texts.extend(q for q in (*self._query_texts(m), self._head_text(m)) if q)
-        return texts
-
-    @staticmethod
-    def _verb_phrase(c: Clause) -> str:
-        objects = [m.text for m in c.mentions if m.relation in ("object", "substance") and not m.pronoun]
-        return f"{c.verb} {objects[0]}" if objects else str(c.verb)
-
-    @staticmethod
-    def _query_texts(m: Mention) -> tuple[str, str, str | None]:
-        action = f"{m.verb} {m.text}" if m.verb else m.text
-        part = f"{m.part} of the {m.head}" if m.part else None
-        obj = m.text
-        if m.part and obj.endswith(f" {m.part}"):  # "pan handle" from "the handle of the pan": the pan
-            obj = obj[: -len(m.part) - 1]
-        return obj, action, part
-
-    def _head_text(self, m: Mention) -> str | None:
-        """The head noun alone, for a compound object ("can" of "soda can", "brush" of "hairbrush")."""
-        text = self._query_texts(m)[0]
-        head, _ = noun_phrase(text, self.index.heads)
-        return head if m.relation != "implicit" and head and head != text else None
-
-    def _vector(self, text: str) -> np.ndarray:
-        if text not in self.vectors:
-            self.vectors.update(self.index.encode([text]))
-        return self.vectors[text]
+        self._scene_vectors: dict[str, np.ndarray] | None = None
 
     # ------------------------------------------------------------------ walk
     def run(self) -> list[_StepDraft]:
         # a goal ("prepare breakfast") names no known action: with objects in view, it is planned from them
         goal_only = not any(c.verb and c.verb_listed for c in self.clauses)
-        if goal_only and not self.scene:
-            goal_only = not any(c.verb for c in self.clauses)
         if goal_only and self.scene:
             self._plan_scene()
             return self.drafts
-        if goal_only:
-            return []  # no action word and no objects in view: nothing to ground a plan on
         for clause in self.clauses:
             self._clause(clause)
         if not self.drafts and self.scene:
             self._plan_scene()
         return self.drafts
 
+    def whole_command(self, text: str) -> tuple[_StepDraft | None, str]:
+        """One step for the whole command, when no clause could be read."""
+        query = Query(object_text=text, clause_text=text, whole_command=True)
+        (choice,) = self.chooser([query])
+        if choice is None:
+            return None, ""
+        draft = _StepDraft([f"{text} (whole command, confidence {choice.confidence:.2f})"])
+        if self.library.get(choice.type_id).bimanual:
+            draft.bimanual = choice.type_id
+        else:
+            draft.hands["right"] = _Held(text, choice.type_id, True)
+        note = (
+            f"no action and object could be read in {text!r}: planned the whole command as one step with "
+            f"{choice.type_id} (confidence {choice.confidence:.2f})"
+        )
+        return draft, note
+
     def _plan_scene(self) -> None:
         """A goal with no action words ("prepare breakfast"): one step per object in view."""
-        for name in self.scene:
-            m = Mention(text=name, head=name.split()[-1], verb=None, relation="object", clause=name)
-            type_id = self._choose(m, f"handle the {name}", set())
+        queries = [Query(object_text=n, clause_text=f"handle the {n}", verb="handle") for n in self.scene]
+        for name, choice in zip(self.scene, self.chooser(queries), strict=True):
+            if choice is None:
+                continue
             draft = _StepDraft([f"handle the {name}"])
-            if self.index.library.get(type_id).bimanual:
-                draft.bimanual = type_id
+            if self.library.get(choice.type_id).bimanual:
+                draft.bimanual = choice.type_id
             else:
-                draft.hands["right"] = _Held(name, type_id, True)
+                draft.hands["right"] = _Held(name, choice.type_id, True)
             self.drafts.append(draft)
 
+    def _holding(self) -> int:
+        return sum(1 for h in self.held.values() if h)
+
+    def _held_keys(self) -> set[str]:
+        return {part for h in self.held.values() if h for part in h.key.split(" + ")}
+
+    def _query(self, m: Mention, c: Clause, text: str | None = None, n_objects: int = 1) -> Query:
+        obj = text or object_text(m)
+        return Query(
+            object_text=obj,
+            clause_text=c.text,
+            verb=c.verb,
+            verb_class=c.verb_class,
+            relation=m.relation,
+            part=m.part,
+            hand=m.hand,
+            cues=frozenset(c.cues),
+            objects_in_clause=n_objects,
+            holding=self._holding(),
+            tool_named=any(x.relation == "instrument" and not x.pronoun for x in c.mentions),
+        )
+
     def _clause(self, c: Clause) -> None:
-        cls = c.verb_class
-        pronoun_refs = [m for m in c.mentions if m.pronoun and m.relation in (*TYPED_RELATIONS, "destination")]
         concrete = [m for m in c.mentions if not m.pronoun]
-        if "handover" in c.cues or (cls == "handover" and not _TO_PERSON.search(c.text)):
-            self._handover(c, concrete)
+        pronouns = [m for m in c.mentions if m.pronoun and m.relation in (*TYPED_RELATIONS, "destination")]
+        held = self._held_keys()
+        unheld = [m for m in concrete if m.relation in ("object", "source") and m.text not in held]
+        if c.verb_class == "release" and not (unheld and not pronouns):
+            if not self._handed_over(c, [m for m in concrete if m.text in held], pronouns):
+                self._release(c, concrete, pronouns)
             return
-        if cls == "handover":  # "hand me the remote": take it to give it, no change of hands
-            c = replace(c, verb_class="grasp")
-            cls = "grasp"
-        held_keys = {part for h in self.held.values() if h for part in h.key.split(" + ")}
-        unheld = [m for m in concrete if m.relation in ("object", "source") and m.text not in held_keys]
-        if cls == "release" and unheld and not pronoun_refs:
-            c = Clause(
-                text=c.text,
-                verb=c.verb,
-                verb_class="grasp",
-                mentions=c.mentions,
-                sequential=c.sequential,
-                simultaneous=c.simultaneous,
-                cues=c.cues,
-            )  # "put the cup in the sink": take it first
-            cls = "grasp"
-        if cls == "release":
-            self._append_text(c.text)
-            released = [m.text for m in concrete if m.relation == "object"] or (
-                [self.last_object] if pronoun_refs else []
-            )
-            for side, held in self.held.items():
-                if held and (held.key in released or not released):
-                    self.held[side] = None
-            return
-        self._queue: list[Mention] = []
         typed = self._typed_mentions(c, concrete)
-        if not typed and not any(self.held.values()):
-            # "flatten the dough with your palm", "take the milk out": the substance is what the hand handles
-            typed = [m for m in concrete if m.relation == "substance" and m.substance_of == "object"][:1]
-        if not typed:
-            self._append_text(c.text)
+        new = [m for m in typed if m.text not in held or m.relation == "implicit"]
+        again = [m for m in typed if m.text in held and m.relation != "implicit"]
+        refs = [m for m in pronouns if m.relation in TYPED_RELATIONS and self.last_object]
+        if not new:
+            # an object already held ("hand it over", "pass the cup to the other hand"): only a hand-over
+            # changes how it is held
+            if not self._handed_over(c, again, refs):
+                self._append_text(c.text)
             return
-        self._assign(c, typed)
-        for m in self._queue:  # the rest of a list of objects, one step each
-            self._assign(
-                Clause(
-                    text=f"{c.verb or 'take'} the {m.text}",
-                    verb=c.verb,
-                    verb_class=c.verb_class,
-                    mentions=[m],
-                    sequential=True,
-                    simultaneous=False,
-                    cues=c.cues,
-                ),
-                [m],
-            )
+        if self.scene:
+            new = [self._ground(m) for m in new]
+        queries = [self._query(m, c, n_objects=len(new)) for m in new]
+        choices = self.chooser(queries)
+        self._assign(c, new, choices)
+
+    def _handed_over(self, c: Clause, again: list[Mention], refs: list[Mention]) -> bool:
+        """Plan a hand-over if the reranker reads one for a held object named again or by a pronoun."""
+        refs = [m for m in refs if m.relation in (*TYPED_RELATIONS, "destination") and self.last_object]
+        names = [m.text for m in again] or ([self.last_object] if refs else [])
+        base = (again or refs)[:1]
+        if not names or not base or names[0] not in self._held_keys() | {self.both_hands_hold}:
+            return False
+        (choice,) = self.chooser([self._query(base[0], c, names[0])])
+        if choice is None or choice.type_id != HANDOVER:
+            return False
+        self._handover(c, names[0])
+        return True
 
     def _typed_mentions(self, c: Clause, concrete: list[Mention]) -> list[Mention]:
-        cls = c.verb_class
-        instruments = [m for m in c.mentions if m.relation == "instrument"]
-        typed: list[Mention] = [m for m in instruments if not m.pronoun]
-        typed += [m for m in concrete if m.relation == "source"]
-        objects = [m for m in concrete if m.relation == "object"]
-        both_busy = all(self.held.values())
-        if cls in ("grasp", "use", "pour", None):
-            typed += self._one_at_a_time(c, objects)
-        elif cls == "contact":
-            if not instruments and not self._held_tool_does(c):
-                # with both hands busy, only the hand itself can still act (poke, press): no new grasp
-                typed += [m for m in objects if not both_busy or self._is_non_grasp(m, c)]
-        elif cls == "tool" and not instruments and not typed:
+        """The objects of the clause a hand may have to serve, in order: its objects, instruments and
+        sources, the substance handled when nothing is held ("pour the milk"), and a tool only the
+        verb names ("stir the soup"). The reranker says which need a hand."""
+        typed = [m for m in c.mentions if m.relation in TYPED_RELATIONS and not m.pronoun]
+        has_tool = any(m.relation == "instrument" for m in c.mentions)
+        if not any(self.held.values()) and not has_tool:
+            typed += [m for m in concrete if m.relation == "substance" and m.substance_of == "object"]
+        if c.verb_class == "tool" and not has_tool and c.verb:
             pronoun = next((m for m in c.mentions if m.pronoun), None)
-            hand = (objects[0].hand if objects else (pronoun.hand if pronoun else None)) or _hand_said(c.text)
-            if hand in ("left", "right") and self.held[hand] is None:
-                pass  # "stir the stew with your right hand" while the left holds the lid: a new tool
-            elif self._held_tool_does(c, any_held=True):
-                return [m for m in typed if m.relation == "implicit"]
-            typed.append(
-                Mention(text=str(c.verb), head=str(c.verb), verb=c.verb, relation="implicit", clause=c.text, hand=hand)
+            hand = pronoun.hand if pronoun else _hand_said(c.text)
+            implicit = Mention(
+                text=str(c.verb), head=str(c.verb), verb=c.verb, relation="implicit", clause=c.text, hand=hand
             )
-        if self.scene:
-            typed = [self._ground(m) for m in typed]
-        known = {part for h in self.held.values() if h for part in h.key.split(" + ")}
-        return [m for m in typed if m.text not in known or m.relation == "implicit"]
+            if not self._held_tool_does(implicit, c):
+                typed.insert(0, implicit)
+        return sorted(typed, key=lambda m: m.start if m.relation != "implicit" else -1)
 
-    def _is_non_grasp(self, m: Mention, c: Clause) -> bool:
-        return self.index.library.get(self._choose(m, c.text, c.cues)).category == "non_grasp"
-
-    def _one_at_a_time(self, c: Clause, objects: list[Mention]) -> list[Mention]:
-        """Several objects of one grasp verb ("collect the doll, the broom and the ball") are taken one
-        after another, unless the command gives them different hands."""
-        hands = {m.hand for m in objects}
-        if len(objects) <= 2 and ((len(hands) == len(objects) and None not in hands) or c.simultaneous):
-            return objects
-        if len(objects) > 1 and not ({"left", "right"} <= hands):
-            self._queue = objects[1:]
-            return objects[:1]
-        return objects
-
-    def _held_tool_does(self, c: Clause, any_held: bool = False) -> bool:
-        """Whether a held object's type serves this clause's action ("flip the pancake" with a spatula)."""
-        workpiece = self.last_object if any(self._refers_to_last(m) for m in c.mentions) else None
-        held = [h for h in self.held.values() if h and h.key != workpiece]
-        if not held or not c.verb:
+    def _held_tool_does(self, implicit: Mention, c: Clause) -> bool:
+        """Whether a held object's type is the one the tool verb asks for ("spray it" with a spray bottle)."""
+        held_types = {h.type_id for h in self.held.values() if h}
+        if not held_types:
             return False
-        if any_held:
-            return True
-        sims = self.index.purpose_similarity(self._vector(self._verb_phrase(c)))
-        for h in held:
-            i = self.index.ids.index(h.type_id)
-            if sims[i] >= HELD_TOOL_MATCH or lemma(c.verb) in self.index.types[i].purpose_verbs:
-                return True
-        return False
-
-    def _refers_to_last(self, m: Mention) -> bool:
-        """Whether pronoun ``m`` can stand for the last object ("them" does not stand for one watering can)."""
-        if not m.pronoun or not self.last_object:
-            return False
-        if m.text == "them":
-            last = self.last_object.split()[-1]
-            return last.endswith("s") and not last.endswith("ss")
-        return True
+        (choice,) = self.chooser([self._query(implicit, c)])
+        return choice is None or choice.type_id in held_types or self._holding() == 2
 
     def _ground(self, m: Mention) -> Mention:
         """Replace a mention by the object in view it names, if one is close enough."""
-        if not self.scene_vectors:
-            return m
-        v = self._vector(m.text)
-        name, best = max(((n, float(self.scene_vectors[n] @ v)) for n in self.scene), key=lambda x: x[1])
+        embedder = self.retriever.embedder
+        if self._scene_vectors is None:
+            self._scene_vectors = dict(zip(self.scene, embedder.encode(self.scene), strict=True))
+        v = embedder.encode([m.text])[0]
+        name, best = max(((n, float(self._scene_vectors[n] @ v)) for n in self.scene), key=lambda x: x[1])
         if best < SCENE_MATCH:
             return m
         return Mention(
@@ -330,47 +362,20 @@ class _Planner:
             start=m.start,
         )
 
-    # ------------------------------------------------------------------ types
-    def _choose(self, m: Mention, clause_text: str, cues: set[str]) -> str:
-        obj_text, action_text, part_text = self._query_texts(m)
-        if m.relation == "implicit":
-            obj_text = action_text = m.text
-        head_text = self._head_text(m)
-        for t in (obj_text, action_text, part_text, clause_text, head_text):
-            if t:
-                self._vector(t)
-        query = Query(
-            mention=m,
-            object_text=obj_text,
-            action_text=action_text,
-            part_text=part_text,
-            clause_text=clause_text,
-            head_text=head_text,
-        )
-        score = self.index.score(query, self.vectors)
-        idx = self.index
-        if m.hand == "both" or "both_hands" in cues:
-            score = np.where(idx.bimanual, score + 1.0, score)
-        elif "steady" not in cues:
-            score = np.where(idx.bimanual, score - P_BIMANUAL, score)
-            # a two-hand type unasked for must at least be for this action ("open the jar": hold and twist;
-            # "squeeze the tube": no)
-            verb = lemma(m.verb) if m.verb else ""
-            agrees = np.array([verb in t.purpose_verbs for t in idx.types])
-            score = np.where(idx.bimanual & ~agrees, score - P_BIMANUAL_OFF_PURPOSE, score)
-        if m.hand in ("left", "right", "same") or (m.hand == "other" and "steady" not in cues):
-            score = np.where(idx.bimanual, score - 1.0, score)  # one hand was named: not a two-hand type
-        for type_id, cue in CUE_GATED.items():  # a hand-over, two objects in one hand: only when said
-            if cue not in cues and type_id in idx.ids:
-                score[idx.ids.index(type_id)] -= 1.0
-        if m.verb and lemma(m.verb) in ("pick", "grab", "grasp", "take", "lift", "hold", "carry", "get", "collect"):
-            score = np.where(idx.non_grasp, score - P_NON_GRASP_FOR_GRASP, score)
-        return idx.ids[int(np.argmax(score))]
-
     # ------------------------------------------------------------------ hands and steps
+    def _release(self, c: Clause, concrete: list[Mention], pronouns: list[Mention]) -> None:
+        self._append_text(c.text)
+        self.both_hands_hold = None
+        released = [m.text for m in concrete if m.relation == "object"] or (
+            [self.last_object] if pronouns and self.last_object else []
+        )
+        for side, held in self.held.items():
+            if held and (not released or any(r in held.key.split(" + ") for r in released)):
+                self.held[side] = None
+
     def _new_step(self, text: str) -> _StepDraft:
         draft = _StepDraft([text])
-        draft.hands = {side: held for side, held in self.held.items()}
+        draft.hands = dict(self.held)
         self.drafts.append(draft)
         return draft
 
@@ -378,39 +383,81 @@ class _Planner:
         if self.drafts:
             self.drafts[-1].texts.append(text)
 
-    def _assign(self, c: Clause, typed: list[Mention]) -> None:
-        continuing = bool(self.drafts) and (c.simultaneous or not c.verb)
-        draft = self.drafts[-1] if continuing else self._new_step(c.text)
-        if continuing:
-            draft.texts.append(c.text)
+    def _assign(self, c: Clause, typed: list[Mention], choices: list[Choice | None]) -> None:
+        pairs = [(m, ch) for m, ch in zip(typed, choices, strict=True) if ch is not None]
+        if not pairs:
+            self._append_text(c.text)
+            return
+        for m, ch in pairs:
+            if ch.type_id == HANDOVER and len(pairs) > 1:  # a hand-over moves one object, not two new ones
+                pairs = [(x, _without(y, HANDOVER) if y.type_id == HANDOVER else y) for x, y in pairs]
+                break
+            if ch.type_id == HANDOVER:
+                self._handover(c, m.text)
+                return
+        alone = len(pairs) == 1 and not self._holding() and not _several(pairs[0][0].text)
+        if alone or len({m.hand for m, _ in pairs if m.hand in ("left", "right")}) > 1:
+            # two objects in one hand needs two objects, and not two hands said for them
+            pairs = [(m, _without(ch, DUAL) if ch.type_id == DUAL else ch) for m, ch in pairs]
+        duals = [m for m, ch in pairs if ch.type_id == DUAL]
+        if duals:
+            joined = [m for m, ch in pairs if ch.type_id == DUAL or ch.probabilities.get(DUAL, 0.0) >= DUAL_WITH]
+            self._dual(c, joined)
+            pairs = [(m, ch) for m, ch in pairs if m not in joined]
+            if not pairs:
+                return
+        bimanual = next((ch for _, ch in pairs if self.library.get(ch.type_id).bimanual), None)
+        if bimanual is not None:
+            draft = self._new_step(c.text)
+            draft.bimanual = bimanual.type_id
+            self.held = {"left": None, "right": None}
+            draft.hands = dict(self.held)
+            self.last_object = pairs[-1][0].text
+            self.both_hands_hold = self.last_object if bimanual.type_id in HOLD_BOTH else None
+            return
+        hands = {m.hand for m, _ in pairs}
+        said_apart = len(pairs) <= 2 and ((len(hands) == len(pairs) and None not in hands) or c.simultaneous)
+        if len(pairs) > 1 and not duals and not said_apart and not {"left", "right"} <= hands:
+            # several objects of one verb ("collect the doll, the broom and the ball"): one after another
+            for k, (m, ch) in enumerate(pairs):
+                text = c.text if k == 0 else f"{c.verb or 'take'} the {m.text}"
+                self._single(c, [(m, ch)], text)
+            return
+        self._single(c, pairs, c.text, duals=bool(duals))
+
+    def _single(self, c: Clause, pairs: list[tuple[Mention, Choice]], text: str, duals: bool = False) -> None:
+        """Single-hand types for ``pairs``, in one step."""
+        continuing = bool(self.drafts) and (c.simultaneous or not c.verb) and not duals
+        if continuing or duals:  # the same step: said at the same time, or beside two objects in one hand
+            draft = self.drafts[-1]
+            if continuing:
+                draft.texts.append(text)
+        else:
+            draft = self._new_step(text)
         refers_back = any(m.pronoun for m in c.mentions) or "steady" in c.cues or c.simultaneous
         used_here: list[str] = []
-        for m in typed:
-            cues = set(c.cues)
-            if m.relation == "implicit" and any(h and h.steady for h in self.held.values()):
-                cues.add("steady")  # a tool worked on a workpiece the other hand steadies
-            type_id = self._choose(m, c.text, cues)
-            kind = self.index.library.get(type_id)
-            if "same_hand" in c.cues and "dual_object_grasp" in self.index.library and any(self.held.values()):
-                type_id = "dual_object_grasp"
-                kind = self.index.library.get(type_id)
-                side = next(s for s, h in self.held.items() if h)
-                self.held[side] = _Held(f"{self.held[side].key} + {m.text}", type_id, self.held[side].auto)
-                draft.hands[side] = self.held[side]
-                used_here.append(side)
-                continue
-            if kind.bimanual:
-                draft.bimanual = type_id
-                self.held = {"left": None, "right": None}
-                draft.hands = dict(self.held)
-                self.last_object = m.text
-                continue
-            side, auto = self._side_for(m, used_here, refers_back or len(typed) > 1)
-            self._put(side, _Held(m.text, type_id, auto, steady="steady" in c.cues), draft)
+        for m, ch in pairs:
+            side, auto = self._side_for(m, used_here, refers_back or len(pairs) > 1)
+            self._put(side, _Held(m.text, ch.type_id, auto), draft)
             used_here.append(side)
-            self.type_of[m.text] = type_id
+            self.type_of[m.text] = ch.type_id
             self.last_object = m.text
         self._keep_right_acting(draft, used_here)
+        for side, held in self.held.items():  # a press, a poke, a pull, a sweep: the hand is free after it
+            if held and self.library.get(held.type_id).category == "non_grasp" and held.type_id not in HOLDS:
+                self.held[side] = None
+
+    def _dual(self, c: Clause, mentions: list[Mention]) -> None:
+        """Two objects in one hand: the hand said, else the hand already holding one, else the right."""
+        said = next((m.hand for m in mentions if m.hand in ("left", "right")), None) or _hand_said(c.text)
+        holding = next((s for s, h in self.held.items() if h), None)
+        side = said or holding or "right"
+        keys = [m.text for m in mentions]
+        if self.held[side] is not None and self.held[side].key not in keys:
+            keys = [self.held[side].key, *keys]
+        draft = self._new_step(c.text)
+        self._put(side, _Held(" + ".join(keys), DUAL, said is None), draft)
+        self.last_object = mentions[-1].text
 
     def _side_for(self, m: Mention, used_here: list[str], together: bool) -> tuple[str, bool]:
         if m.hand in ("left", "right"):
@@ -446,17 +493,55 @@ class _Planner:
         self.held = {"left": right, "right": left}
         draft.hands = dict(self.held)
 
-    def _handover(self, c: Clause, concrete: list[Mention]) -> None:
-        name = next((m.text for m in concrete if m.relation == "object"), None) or self.last_object
-        if "handover" not in self.index.library:
+    def _handover(self, c: Clause, name: str | None) -> None:
+        name = name or self.last_object
+        if HANDOVER not in self.library:
             self._append_text(c.text)
             return
-        draft = _StepDraft([c.text], bimanual="handover")
+        draft = _StepDraft([c.text], bimanual=HANDOVER)
         self.drafts.append(draft)
-        giver = next((s for s, h in self.held.items() if h and h.key == name), "left")
+        text = c.text.lower()
+        giver = next((s for s, h in self.held.items() if h and name and name in h.key.split(" + ")), None)
+        if giver is None:
+            said_from, said_to = _FROM_HAND.search(text), _TO_HAND.search(text)
+            giver = said_from.group(1) if said_from else None
+            if giver is None and said_to:
+                giver = "right" if said_to.group(1) == "left" else "left"
+        giver = giver or "right"
         receiver = "right" if giver == "left" else "left"
         keep = self.type_of.get(name or "")
         self.held = {"left": None, "right": None}
         if keep and name:
             self.held[receiver] = _Held(name, keep, False)
         self.last_object = name
+
+
+def object_text(m: Mention) -> str:
+    """What a hand takes of a mention: "the handle of the pan" is the pan (by its handle), but "the lid of
+    the box" is the lid: a part that comes off or is worked on its own stays the object."""
+    if m.part and m.text.endswith(f" {m.part}") and m.part.split()[-1] not in OWN_PARTS:
+        return m.text[: -len(m.part) - 1]
+    return m.text
+
+
+def _without(choice: Choice, type_id: str) -> Choice:
+    """The next best choice without ``type_id``."""
+    rest = {t: p for t, p in choice.probabilities.items() if t != type_id}
+    if not rest:  # a choice that comes without the others (the corpus's answers)
+        return choice
+    best = max(rest, key=rest.__getitem__)
+    return Choice(best, rest[best], choice.probabilities)
+
+
+def _several(text: str) -> bool:
+    """Whether an object phrase names more than one object ("two test tubes", "the pens")."""
+    words = text.lower().split()
+    if {"two", "both", "pair", "couple", "and"} & set(words):
+        return True
+    last = words[-1] if words else ""
+    return last.endswith("s") and not last.endswith(("ss", "us", "is")) and len(last) > 3
+
+
+def _hand_said(text: str) -> str | None:
+    hand = _hand_of(text)
+    return hand if hand in ("left", "right") else None
