@@ -3,16 +3,47 @@
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
 import typer
 
 from typetele.cli.common import err_console, print_json, wrap_errors
+from typetele.errors import TypeteleError
 
 
 def _objects(text: str | None) -> list[str] | None:
     if not text:
         return None
     return [o.strip() for o in text.split(",") if o.strip()] or None
+
+
+def _run_batch(retriever: Any, batch: Path, backend: str, scene: list[str] | None, image: Path | None) -> None:
+    """One JSON line per command line, in order; a failed line gets ``"error"`` and the rest go on."""
+    from typetele.retrieval.errors import RetrievalError
+
+    try:
+        lines = batch.read_text(encoding="utf-8").splitlines()
+    except OSError as exc:
+        raise RetrievalError(f"cannot read --batch file {batch}: {exc}") from exc
+    failed = total = 0
+    for line in lines:
+        command = line.strip()
+        if not command:
+            continue
+        total += 1
+        try:
+            plan = retriever.retrieve(command, objects=scene, image=image)
+        except Exception as exc:
+            failed += 1
+            message = str(exc) if isinstance(exc, TypeteleError) else f"{type(exc).__name__}: {exc}"
+            print_json({"command": command, "backend": backend, "steps": [], "error": message})
+            continue
+        for warning in plan.warnings:
+            err_console.print(f"[yellow]warning:[/] {command!r}: {warning}", highlight=False)
+        print_json(plan.as_dict())
+    if failed:
+        err_console.print(f"[bold red]error:[/] {failed} of {total} commands failed", highlight=False)
+        raise typer.Exit(code=1)
 
 
 @wrap_errors
@@ -22,10 +53,15 @@ def retrieve(
     objects: str = typer.Option(None, "--objects", help='Objects in view, comma-separated: "pan, sauce bottle".'),
     backend: str = typer.Option("offline", "--backend", help="offline (default, no network) or openai."),
     json_output: bool = typer.Option(False, "--json", help="Print the plan as one JSON line."),
-    batch: Path = typer.Option(None, "--batch", help="File with one command per line; prints one JSON plan per line."),
+    batch: Path = typer.Option(
+        None,
+        "--batch",
+        help='File with one command per line; prints one JSON plan per line (with an "error" where a line '
+        "failed) and exits 1 at the end if any line failed.",
+    ),
     base_url: str = typer.Option(None, "--base-url", help="OpenAI-compatible endpoint (openai backend)."),
     model: str = typer.Option(None, "--model", help="Model name at the endpoint (openai backend)."),
-    timeout: float = typer.Option(None, "--timeout", help="Seconds per request (openai backend)."),
+    timeout: float = typer.Option(None, "--timeout", help="Seconds per request (openai backend; default 10)."),
 ) -> None:
     """Decompose COMMAND into steps and give each hand a manipulation type per step."""
     from typetele.retrieval.backends import make_retriever
@@ -38,16 +74,7 @@ def retrieve(
     retriever.load()
     scene = _objects(objects)
     if batch is not None:
-        try:
-            lines = batch.read_text(encoding="utf-8").splitlines()
-        except OSError as exc:
-            raise RetrievalError(f"cannot read --batch file {batch}: {exc}") from exc
-        for line in lines:
-            if line.strip():
-                plan = retriever.retrieve(line.strip(), objects=scene, image=image)
-                for warning in plan.warnings:
-                    err_console.print(f"[yellow]warning:[/] {warning}", highlight=False)
-                print_json(plan.as_dict())
+        _run_batch(retriever, batch, backend, scene, image)
         return
     plan = retriever.retrieve(command, objects=scene, image=image)
     for warning in plan.warnings:
