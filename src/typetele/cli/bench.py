@@ -53,24 +53,34 @@ def mapping(
 @app.command("retrieval")
 @wrap_errors
 def retrieval(
-    eval_set: str = typer.Option(None, "--set", help="An evaluation set (JSON Lines); default: the built-in one."),
+    eval_set: str = typer.Option(
+        None, "--set", help="A set: a JSON Lines file or builtin/dev/heldout; default: heldout, dev and builtin."
+    ),
     backend: str = typer.Option("offline", "--backend", help="offline or openai."),
+    ablation: bool = typer.Option(True, "--ablation/--no-ablation", help="Also run the reranker variants."),
+    timing: bool = typer.Option(True, "--timing/--no-timing", help="Time commands idle and with a busy core."),
     verbose: bool = typer.Option(False, "--verbose", "-v", help="Show every failed environment and why."),
     json_output: bool = typer.Option(False, "--json", help="End with one JSON line of the figures."),
 ) -> None:
-    """Success rate of type retrieval per kind of environment, and time per command."""
-    from typetele.bench.retrieval import run_retrieval_bench
+    """Success of type retrieval per kind and style of command (held-out and dev sets), the ablation, and
+    ms per command on an idle machine and with one core kept busy."""
+    from typetele.bench.retrieval import ablation_lines, run_retrieval_bench
 
-    result = run_retrieval_bench(eval_set=eval_set, backend=backend)
+    result = run_retrieval_bench(eval_set=eval_set, backend=backend, ablation=ablation, timing=timing)
     if verbose:
         for failure in result["failures"]:
-            typer.echo(f"FAIL {failure['id']}: {failure['command']}")
+            typer.echo(f"FAIL {failure['set']} {failure['id']}: {failure['command']}")
             for step in (failure["plan"] or {"steps": []})["steps"]:
                 typer.echo(f"    left={step['left']} right={step['right']}  {step['description']}")
             for reason in failure["reasons"]:
                 typer.echo(f"    ! {reason}")
     for key, value in result["figures"].items():
-        typer.echo(f"{key:>32}: {value}")
+        if not key.startswith("ablation_"):
+            typer.echo(f"{key:>32}: {value}")
+    if result["ablation"]:
+        typer.echo("ablation (success %):")
+        for line in ablation_lines(result["ablation"]):
+            typer.echo(line)
     if json_output:
         print_json(result["figures"])
 
