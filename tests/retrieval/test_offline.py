@@ -234,3 +234,13 @@ def test_a_user_type_the_reranker_never_saw_can_be_retrieved(library, tmp_path):
     extended = TypeLibrary.load([tmp_path])
     plan = OfflineRetriever(extended).retrieve("cradle the raw egg")
     assert plan.steps and plan.type_ids
+
+
+def test_the_consoles_type_ranking_reads_the_retrievers_index(offline, library):
+    """The console's type switch ranks by the same index (typetele.viewer.ranking)."""
+    from typetele.viewer.ranking import TypeRanker
+
+    ranked = TypeRanker(library, index=offline.index).rank("write a note with the pen")
+    assert set(ranked) == set(library.ids)
+    assert ranked.index("writing_tripod") < ranked.index("bimanual_handle_lift")
+    assert TypeRanker(library, index=offline.index).rank("lift it", planned="tip_pinch")[0] == "tip_pinch"

@@ -11,12 +11,24 @@ from typing import Any
 
 import typer
 
-from typetele.cli.common import print_json, user_errors
+from typetele.cli.common import (
+    check_options,
+    file_path,
+    non_negative,
+    one_of,
+    port_number,
+    positive,
+    print_json,
+    user_errors,
+)
 from typetele.errors import TypeteleError, UnknownNameError
 
 SOURCES = ("rokoko", "synthetic", "replay")
 MAPPERS = ("typetele", "dex-retargeting")
 SIDE_CHOICES = {"both": ("left", "right"), "left": ("left",), "right": ("right",)}
+
+
+_hands_option = one_of(*SIDE_CHOICES)
 
 
 def _sides(hands: str) -> tuple[str, ...]:
@@ -66,13 +78,20 @@ def calibrate(
     hands: str = typer.Option("both", help="Hands to calibrate: both, left, right."),
     settle: float = typer.Option(2.0, help="Seconds to take each pose before recording."),
     window: float = typer.Option(1.0, help="Seconds recorded per pose (moving frames are left out)."),
-    host: str = typer.Option("0.0.0.0", help="Rokoko: address to listen on."),
+    host: str = typer.Option(
+        "127.0.0.1", "--host", help="Rokoko: address to listen on (0.0.0.0: every interface, for Studio on another PC)."
+    ),
     port: int = typer.Option(14043, help="Rokoko: UDP port of Studio's custom streaming."),
-    actor: str | None = typer.Option(None, help="Rokoko: actor name (default: the first with hands)."),
+    actor: str | None = typer.Option(
+        None, "--actor", metavar="NAME", help="Rokoko: actor name (default: the first whose meta says it has gloves)."
+    ),
     record: Path | None = typer.Option(None, help="Also save the captured stream here (to replay later)."),
     json_output: bool = typer.Option(False, "--json", help="End with one JSON line of the result."),
 ) -> None:
     """Record the operator's stretched and contracted hands and save the calibration."""
+    check_options(("--out", out, file_path), ("--source", source, one_of(*SOURCES)), ("--hands", hands, _hands_option),
+                  ("--settle", settle, non_negative), ("--window", window, positive), ("--port", port, port_number),
+                  ("--record", record, file_path))
     with user_errors():
         _calibrate(out, source, file, operator, hands, settle, window, host, port, actor, record, json_output)
 
@@ -137,12 +156,18 @@ def map_hands(
     library: list[Path] = typer.Option([], "--library", help="Extra type library folder (repeatable)."),
     duration: float = typer.Option(10.0, help="Seconds to run (0: until Ctrl-C)."),
     rate: float = typer.Option(5.0, help="Lines shown per second."),
-    host: str = typer.Option("0.0.0.0", help="Rokoko: address to listen on."),
+    host: str = typer.Option(
+        "127.0.0.1", "--host", help="Rokoko: address to listen on (0.0.0.0: every interface, for Studio on another PC)."
+    ),
     port: int = typer.Option(14043, help="Rokoko: UDP port of Studio's custom streaming."),
-    actor: str | None = typer.Option(None, help="Rokoko: actor name (default: the first with hands)."),
+    actor: str | None = typer.Option(
+        None, "--actor", metavar="NAME", help="Rokoko: actor name (default: the first whose meta says it has gloves)."
+    ),
     json_output: bool = typer.Option(False, "--json", help="End with one JSON line of the last targets."),
 ) -> None:
     """Map the hand input through a type and show live ratios and joint targets."""
+    check_options(("--source", source, one_of(*SOURCES)), ("--mapper", mapper, one_of(*MAPPERS)),
+                  ("--duration", duration, non_negative), ("--rate", rate, positive), ("--port", port, port_number))
     with user_errors():
         _map(type_id, calibration, source, file, mapper, library, duration, rate, host, port, actor, json_output)
 

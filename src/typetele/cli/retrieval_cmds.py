@@ -7,7 +7,7 @@ from typing import Any
 
 import typer
 
-from typetele.cli.common import err_console, print_json, wrap_errors
+from typetele.cli.common import positive, print_error, print_json, print_warning, read_text_file, wrap_errors
 from typetele.errors import TypeteleError
 
 
@@ -17,14 +17,8 @@ def _objects(text: str | None) -> list[str] | None:
     return [o.strip() for o in text.split(",") if o.strip()] or None
 
 
-def _run_batch(retriever: Any, batch: Path, backend: str, scene: list[str] | None, image: Path | None) -> None:
+def _run_batch(retriever: Any, lines: list[str], backend: str, scene: list[str] | None, image: Path | None) -> None:
     """One JSON line per command line, in order; a failed line gets ``"error"`` and the rest go on."""
-    from typetele.retrieval.errors import RetrievalError
-
-    try:
-        lines = batch.read_text(encoding="utf-8").splitlines()
-    except OSError as exc:
-        raise RetrievalError(f"cannot read --batch file {batch}: {exc}") from exc
     failed = total = 0
     for line in lines:
         command = line.strip()
@@ -39,10 +33,10 @@ def _run_batch(retriever: Any, batch: Path, backend: str, scene: list[str] | Non
             print_json({"command": command, "backend": backend, "steps": [], "error": message})
             continue
         for warning in plan.warnings:
-            err_console.print(f"[yellow]warning:[/] {command!r}: {warning}", highlight=False)
+            print_warning(f"{command!r}: {warning}")
         print_json(plan.as_dict())
     if failed:
-        err_console.print(f"[bold red]error:[/] {failed} of {total} commands failed", highlight=False)
+        print_error(f"{failed} of {total} commands failed")
         raise typer.Exit(code=1)
 
 
@@ -61,7 +55,9 @@ def retrieve(
     ),
     base_url: str = typer.Option(None, "--base-url", help="OpenAI-compatible endpoint (openai backend)."),
     model: str = typer.Option(None, "--model", help="Model name at the endpoint (openai backend)."),
-    timeout: float = typer.Option(None, "--timeout", help="Seconds per request (openai backend; default 10)."),
+    timeout: float = typer.Option(
+        None, "--timeout", callback=positive, help="Seconds per request (openai backend; default 10)."
+    ),
 ) -> None:
     """Decompose COMMAND into steps and give each hand a manipulation type per step."""
     from typetele.retrieval.backends import make_retriever
@@ -69,16 +65,17 @@ def retrieve(
 
     if (command is None) == (batch is None):
         raise RetrievalError("give either a COMMAND or --batch FILE (one command per line)")
+    lines = read_text_file(batch, "--batch file").splitlines() if batch is not None else []  # before the model loads
     options = {"base_url": base_url, "model": model, "timeout_s": timeout}
     retriever = make_retriever(backend, **{k: v for k, v in options.items() if v is not None})
     retriever.load()
     scene = _objects(objects)
     if batch is not None:
-        _run_batch(retriever, batch, backend, scene, image)
+        _run_batch(retriever, lines, backend, scene, image)
         return
     plan = retriever.retrieve(command, objects=scene, image=image)
     for warning in plan.warnings:
-        err_console.print(f"[yellow]warning:[/] {warning}", highlight=False)
+        print_warning(warning)
     if json_output:
         print_json(plan.as_dict())
         return

@@ -7,6 +7,7 @@ watering; "large box" is still a box)."""
 from __future__ import annotations
 
 import re
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -224,3 +225,13 @@ class TypeIndex:
         out = np.maximum.reduceat(sims[self._order[field]], self._starts[field])
         out[self._empty[field]] = 0.0
         return out.astype(np.float32)
+
+    def encode(self, texts: Sequence[str]) -> dict[str, FloatArray]:
+        """Each distinct text of ``texts`` with its unit vector ``(dim,)``."""
+        unique = list(dict.fromkeys(texts))
+        vectors = self.embedder.encode(unique) if unique else np.zeros((0, self.dim), np.float32)
+        return dict(zip(unique, vectors, strict=True))
+
+    def purpose_similarity(self, vector: FloatArray) -> FloatArray:
+        """``(n_types,)`` best cosine of ``vector (dim,)`` to each type's purposes (the console's type ranking)."""
+        return self.best(self.matrix @ vector, "purposes")
