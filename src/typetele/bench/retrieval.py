@@ -5,15 +5,18 @@ any tuning; the headline figures), and the paper-like ``builtin`` set. The ablat
 same sets with each reranker variant (``classifier``, ``lexical``: no embedding input,
 ``embedding``: no training) and with the classifier on random vectors in place of the sentence
 model. Time per command is measured twice after loading: on an idle machine, and while a
-busy-loop process keeps one core busy.
+busy-loop process keeps one core busy; each with the CPU time the command itself took and
+the machine's load average, since other processes on a shared machine count as waiting.
 """
 
 from __future__ import annotations
 
+import os
 import subprocess
 import sys
 import time
 from collections.abc import Sequence
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -65,9 +68,10 @@ def _ms(times: Sequence[float]) -> tuple[float, float]:
     return round(float(np.median(ms)), 2), round(float(np.percentile(ms, 95)), 2)
 
 
-def time_commands(retriever: Any, commands: Sequence[str], busy: bool) -> tuple[float, float]:
-    """``(median, p95)`` ms per command over ``commands`` (embedding cache cleared first), with a
-    busy-loop process on one core if ``busy``."""
+def time_commands(retriever: Any, commands: Sequence[str], busy: bool) -> tuple[float, float, float]:
+    """``(median, p95, median CPU)`` ms per command over ``commands`` (embedding cache cleared first), with
+    a busy-loop process on one core if ``busy``. The CPU time (this thread's) tells the work itself from
+    waiting for a core on a machine that other processes keep busy."""
     clear = getattr(getattr(retriever, "embedder", None), "clear_cache", None)
     if clear is not None:
         clear()
@@ -75,16 +79,22 @@ def time_commands(retriever: Any, commands: Sequence[str], busy: bool) -> tuple[
     try:
         if hog is not None:
             time.sleep(0.5)  # let it take its core
-        times = []
+        times, cpu = [], []
         for command in commands:
-            t0 = time.perf_counter()
+            t0, c0 = time.perf_counter(), time.thread_time()
             retriever.retrieve(command)
             times.append(time.perf_counter() - t0)
+            cpu.append(time.thread_time() - c0)
     finally:
         if hog is not None:
             hog.terminate()
             hog.wait(timeout=5)
-    return _ms(times)
+    return (*_ms(times), _ms(cpu)[0])
+
+
+def _label(name: str) -> str:
+    """The name a set's figures go by: a packaged set's name, or a file's stem ("my_set" of "a/my_set.jsonl")."""
+    return Path(name).stem if name.endswith(".jsonl") else name
 
 
 def _variant(name: str, library: Any) -> Any:
@@ -109,7 +119,7 @@ def run_retrieval_bench(
 
     library = TypeLibrary.load()
     names = [eval_set] if eval_set else list(DEFAULT_SETS)
-    sets = {name: load_environments(name, library) for name in names}
+    sets = {_label(name): load_environments(name, library) for name in names}
     start = time.perf_counter()
     retriever = make_retriever(backend, library)
     retriever.load()
@@ -117,7 +127,7 @@ def run_retrieval_bench(
     retriever.retrieve(WARMUP_COMMAND)
     figures: dict[str, Any] = {"backend": backend, "environments": sum(len(e) for e in sets.values())}
     failures: list[dict[str, Any]] = []
-    headline = names[0]
+    headline = _label(names[0])
     for name, envs in sets.items():
         summary, failed, _ = evaluate(retriever, envs)
         figures[f"{name}_environments"] = len(envs)
@@ -138,13 +148,13 @@ def run_retrieval_bench(
                         figures[f"ablation_{variant}_{name}_{kind}_pct"] = table[variant][name][kind]
     if timing:
         commands = [e.command for envs in sets.values() for e in envs]
-        figures["ms_per_command_median_idle"], figures["ms_per_command_p95_idle"] = time_commands(
-            retriever, commands, busy=False
-        )
-        figures["ms_per_command_median_busy"], figures["ms_per_command_p95_busy"] = time_commands(
-            retriever, commands, busy=True
-        )
+        for condition, busy in (("idle", False), ("busy", True)):
+            median, p95, cpu = time_commands(retriever, commands, busy=busy)
+            figures[f"ms_per_command_median_{condition}"] = median
+            figures[f"ms_per_command_p95_{condition}"] = p95
+            figures[f"cpu_ms_per_command_median_{condition}"] = cpu
         figures["timed_commands"] = len(commands)
+        figures["load_average_1min"] = round(os.getloadavg()[0], 2) if hasattr(os, "getloadavg") else None
     figures["load_s"] = round(load_s, 2)
     return {"figures": figures, "failures": failures, "ablation": table}
 
