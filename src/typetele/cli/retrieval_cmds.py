@@ -3,16 +3,41 @@
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
 import typer
 
-from typetele.cli.common import positive, print_json, print_warning, read_text_file, wrap_errors
+from typetele.cli.common import positive, print_error, print_json, print_warning, read_text_file, wrap_errors
+from typetele.errors import TypeteleError
 
 
 def _objects(text: str | None) -> list[str] | None:
     if not text:
         return None
     return [o.strip() for o in text.split(",") if o.strip()] or None
+
+
+def _run_batch(retriever: Any, lines: list[str], backend: str, scene: list[str] | None, image: Path | None) -> None:
+    """One JSON line per command line, in order; a failed line gets ``"error"`` and the rest go on."""
+    failed = total = 0
+    for line in lines:
+        command = line.strip()
+        if not command:
+            continue
+        total += 1
+        try:
+            plan = retriever.retrieve(command, objects=scene, image=image)
+        except Exception as exc:
+            failed += 1
+            message = str(exc) if isinstance(exc, TypeteleError) else f"{type(exc).__name__}: {exc}"
+            print_json({"command": command, "backend": backend, "steps": [], "error": message})
+            continue
+        for warning in plan.warnings:
+            print_warning(f"{command!r}: {warning}")
+        print_json(plan.as_dict())
+    if failed:
+        print_error(f"{failed} of {total} commands failed")
+        raise typer.Exit(code=1)
 
 
 @wrap_errors
@@ -22,10 +47,17 @@ def retrieve(
     objects: str = typer.Option(None, "--objects", help='Objects in view, comma-separated: "pan, sauce bottle".'),
     backend: str = typer.Option("offline", "--backend", help="offline (default, no network) or openai."),
     json_output: bool = typer.Option(False, "--json", help="Print the plan as one JSON line."),
-    batch: Path = typer.Option(None, "--batch", help="File with one command per line; prints one JSON plan per line."),
+    batch: Path = typer.Option(
+        None,
+        "--batch",
+        help='File with one command per line; prints one JSON plan per line (with an "error" where a line '
+        "failed) and exits 1 at the end if any line failed.",
+    ),
     base_url: str = typer.Option(None, "--base-url", help="OpenAI-compatible endpoint (openai backend)."),
     model: str = typer.Option(None, "--model", help="Model name at the endpoint (openai backend)."),
-    timeout: float = typer.Option(None, "--timeout", callback=positive, help="Seconds per request (openai backend)."),
+    timeout: float = typer.Option(
+        None, "--timeout", callback=positive, help="Seconds per request (openai backend; default 10)."
+    ),
 ) -> None:
     """Decompose COMMAND into steps and give each hand a manipulation type per step."""
     from typetele.retrieval.backends import make_retriever
@@ -39,12 +71,7 @@ def retrieve(
     retriever.load()
     scene = _objects(objects)
     if batch is not None:
-        for line in lines:
-            if line.strip():
-                plan = retriever.retrieve(line.strip(), objects=scene, image=image)
-                for warning in plan.warnings:
-                    print_warning(warning)
-                print_json(plan.as_dict())
+        _run_batch(retriever, lines, backend, scene, image)
         return
     plan = retriever.retrieve(command, objects=scene, image=image)
     for warning in plan.warnings:
