@@ -9,7 +9,7 @@ from typing import Any
 
 from typetele.errors import UnknownNameError
 from typetele.library.checks import check_postures
-from typetele.library.design import search_design
+from typetele.library.design import design_pair, search_design
 from typetele.library.hold_test import hold_test
 from typetele.library.library import BUILTIN_DIR
 from typetele.robots.hands import load_hand
@@ -29,15 +29,17 @@ def redesign(type_id: str, *, directory: Path = BUILTIN_DIR, log: Callable[[str]
     ``holds`` and ``postures`` of each role are replaced. Each mirror hand must pass the same
     checks and hold tests. Returns the file written.
     """
-    from typetele.library.recipes_leap import RECIPES
+    from typetele.library.recipes_leap import PAIRS, RECIPES
 
     if type_id not in RECIPES:
         raise UnknownNameError("type id with a LEAP design recipe", type_id, RECIPES)
     path = directory / f"{type_id}.json"
     data = json.loads(path.read_text(encoding="utf-8"))
     hand = load_hand(DESIGN_HAND)
+    designed = {}
     for role_name, recipe in RECIPES[type_id].items():
         result, attempt = search_design(DESIGN_HAND, recipe)
+        designed[role_name] = result
         pair = {
             "stretch": _rounded(hand.joint_names, result.stretch),
             "contract": _rounded(hand.joint_names, result.contract),
@@ -65,5 +67,14 @@ def redesign(type_id: str, *, directory: Path = BUILTIN_DIR, log: Callable[[str]
             role["holds"] = [h.as_dict() for h in result.holds]
         role["postures"] = postures
         log(f"{type_id}/{role_name}: designed (variant {attempt}): checks and {len(result.holds)} hold tests pass")
+    if type_id in PAIRS:
+        sides = data["hand_roles"]
+        pair = design_pair(
+            {side: designed[role].objects for side, role in sides.items()},
+            PAIRS[type_id],
+            role_holds={side: designed[role].holds for side, role in sides.items()},
+        )
+        data["pair"] = pair.as_dict()
+        log(f"{type_id}: pair placed (palms {', '.join(sorted(pair.palms))}, {len(pair.bodies)} shared bodies)")
     path.write_text(json.dumps(data, indent=2) + "\n", encoding="utf-8")
     return path

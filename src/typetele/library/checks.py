@@ -38,8 +38,10 @@ INTERPOLATION_POINTS = 11
 
 def characteristic_size(obj: RepresentativeObject) -> float:
     """Grasp-relevant size of an object, m."""
-    if obj.shape in ("sphere", "cylinder"):
+    if obj.shape in ("sphere", "cylinder", "capsule"):
         return 2.0 * obj.size[0]
+    if obj.shape == "loop":  # the bar the fingers close on
+        return 2.0 * obj.size[1]
     if obj.shape == "box":
         return float(sorted(2.0 * np.array(obj.size))[1])
     return 0.0
@@ -131,7 +133,7 @@ def check_postures(
             report.problems.append(
                 f"object {k}: contract presses {depth * 1000:.1f} mm into it (max {MAX_SQUEEZE_DEPTH * 1000:.0f})"
             )
-        if obj.travel and depth < 0.5 * obj.travel:
+        if obj.travel and obj.shape != "loop" and depth < 0.5 * obj.travel:  # a loop rides on its finger
             report.problems.append(
                 f"object {k}: a movable part with {obj.travel * 1000:.0f} mm travel "
                 f"is pushed only {depth * 1000:.1f} mm"

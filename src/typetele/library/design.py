@@ -25,7 +25,7 @@ import numpy.typing as npt
 from typetele.errors import TypeteleError
 from typetele.kinematics import FingertipFK, FingertipIK
 from typetele.library.posture_scene import PostureScene, build_posture_scene, object_for_hand
-from typetele.library.schema import FIXED, HoldBody, HoldTest, Part, RepresentativeObject
+from typetele.library.schema import FIXED, Hinge, HoldBody, HoldTest, Part, RepresentativeObject
 from typetele.robots.hands import HandModel, load_hand
 
 FloatArray = npt.NDArray[np.float64]
@@ -57,6 +57,7 @@ class BodyRecipe:
     mass: float
     parts: Sequence[Part]
     at: int | None = None
+    hinge: Hinge | None = None  # (right palm frame) where it turns on an earlier body of the test
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -65,6 +66,10 @@ class HoldRecipe:
 
     name: str
     bodies: Sequence[BodyRecipe]
+
+
+#: (hand, stretch, contract) -> (objects, holds) of a recipe whose objects follow its fingers
+Derive = Callable[[HandModel, FloatArray, FloatArray], tuple[Sequence[ObjectRecipe], Sequence[HoldRecipe]]]
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -84,8 +89,11 @@ class RoleRecipe:
         squeeze: rad the stopped joints of a finger press past first contact (the first try).
         order: the order fingers close in (default: long fingers, then the thumb).
         holds: hold tests the contract posture must pass.
-        derive: (hand, stretch, closure) -> (objects, holds) for a type whose objects follow its
-            fingertip paths (a pair of scissors is built around them); replaces ``objects`` and ``holds``.
+        fingers_stop_each_other: with no object in the way, a link still stops where it meets another
+            finger (a pinch closes until the pads meet).
+        derive: (hand, stretch, contract) -> (objects, holds), called after closing, for a type whose
+            objects follow where its fingers end up (a bead where the pads meet, scissors built around
+            the fingertip paths); replaces ``objects`` and ``holds``. Derived objects need a ``pos``.
     """
 
     stretch: Mapping[str, float] = field(default_factory=dict)
@@ -97,9 +105,8 @@ class RoleRecipe:
     squeeze: float = 0.05
     order: tuple[str, ...] = ()
     holds: Sequence[HoldRecipe] = ()
-    derive: (
-        Callable[[HandModel, FloatArray, FloatArray], tuple[Sequence[ObjectRecipe], Sequence[HoldRecipe]]] | None
-    ) = None
+    fingers_stop_each_other: bool = False
+    derive: Derive | None = None
 
 
 @dataclass(frozen=True)
@@ -118,6 +125,29 @@ class DesignResult:
     objects: tuple[RepresentativeObject, ...]
     contact_fraction: dict[str, float]
     holds: tuple[HoldTest, ...] = ()
+
+
+def meeting_point(hand: HandModel, q: FloatArray, finger_a: str, finger_b: str) -> FloatArray:
+    """Where two fingers come closest at posture ``q``: the midpoint of the nearest points of their
+    links' collision geoms, (3,) m in the right palm frame (mirrored back for a left hand)."""
+    import mujoco
+
+    scene = build_posture_scene(hand.name)
+    scene.pose(q)
+    model = scene.model
+    geoms = {
+        f: [g for g in range(model.ngeom) if model.geom_bodyid[g] in scene.finger_bodies(f) and model.geom_contype[g]]
+        for f in (finger_a, finger_b)
+    }
+    best, point = np.inf, np.zeros(3)
+    fromto = np.zeros(6)
+    for ga in geoms[finger_a]:
+        for gb in geoms[finger_b]:
+            dist = mujoco.mj_geomDistance(model, scene.data, ga, gb, 0.1, fromto)
+            if dist < best:
+                best, point = dist, 0.5 * (fromto[:3] + fromto[3:])
+    mirror = np.array([1.0, -1.0, 1.0]) if hand.spec.side == "left" else np.ones(3)
+    return point * mirror
 
 
 def place_holds(recipe: RoleRecipe, objects: Sequence[RepresentativeObject]) -> tuple[HoldTest, ...]:
@@ -141,7 +171,15 @@ def place_holds(recipe: RoleRecipe, objects: Sequence[RepresentativeObject]) -> 
                 )
                 for p in parts
             ]
-            bodies.append(HoldBody(name=body.name, mass=body.mass, parts=tuple(rounded)))
+            hinge = body.hinge
+            if hinge is not None:
+                hinge = Hinge(
+                    to=hinge.to,
+                    pos=tuple(float(round(v, 5)) for v in hinge.pos),  # type: ignore[arg-type]
+                    axis=tuple(float(round(v, 5)) for v in hinge.axis),  # type: ignore[arg-type]
+                    range=tuple(float(round(v, 4)) for v in hinge.range),  # type: ignore[arg-type]
+                )
+            bodies.append(HoldBody(name=body.name, mass=body.mass, parts=tuple(rounded), hinge=hinge))
         placed.append(HoldTest(name=hold.name, bodies=tuple(bodies)))
     return tuple(placed)
 
@@ -295,11 +333,6 @@ def design_role(hand_name: str, recipe: RoleRecipe) -> DesignResult:
     hand = load_hand(hand_name)
     stretch = _vector(hand, recipe.stretch, np.zeros(hand.n_joints))
     closure = _closure(hand, recipe, stretch)
-    if recipe.derive is not None:
-        import dataclasses
-
-        derived_objects, derived_holds = recipe.derive(hand, stretch, closure)
-        recipe = dataclasses.replace(recipe, objects=tuple(derived_objects), holds=tuple(derived_holds), derive=None)
     objects = _place_objects(hand, recipe, closure)
     closure = _reach(hand, recipe, stretch, closure, objects)
     scene = build_posture_scene(hand_name, [object_for_hand(o, hand) for o in objects])
@@ -316,7 +349,7 @@ def design_role(hand_name: str, recipe: RoleRecipe) -> DesignResult:
         if not np.any(np.abs(travel) > 1e-9):
             fractions[finger] = 0.0
             continue
-        if objects:
+        if objects or recipe.fingers_stop_each_other:
             start = contract.copy()
             start[idx] = stretch[idx]
             end = contract.copy()
@@ -325,9 +358,16 @@ def design_role(hand_name: str, recipe: RoleRecipe) -> DesignResult:
             contract[idx], fractions[finger] = _close_finger(scene, finger, start, end, recipe.squeeze, travels)
         else:
             contract[idx], fractions[finger] = closure[idx], 1.0
+    contract = hand.clip(contract)
+    if recipe.derive is not None:
+        import dataclasses
+
+        derived_objects, derived_holds = recipe.derive(hand, stretch, contract)
+        recipe = dataclasses.replace(recipe, objects=tuple(derived_objects), holds=tuple(derived_holds), derive=None)
+        objects = _place_objects(hand, recipe, contract)
     return DesignResult(
         stretch=stretch,
-        contract=hand.clip(contract),
+        contract=contract,
         objects=objects,
         contact_fraction=fractions,
         holds=place_holds(recipe, objects),
@@ -388,3 +428,81 @@ def search_design(
             recipe, objects=objects, reach=reach, squeeze=float(rng.uniform(0.02, recipe.squeeze))
         )
     raise TypeteleError(f"no design variant passes the checks and hold tests on {hand_name}: {first_problems}")
+
+
+# --------------------------------------------------------------------------- pairs
+
+
+@dataclass(frozen=True, kw_only=True)
+class PairPlacement:
+    """Where one hand's role object sits in the pair frame of a bimanual type.
+
+    Attributes:
+        object: index of the role's design object the hand holds.
+        pos, quat: that object's pose in the pair frame (m, wxyz); the palm follows from it.
+    """
+
+    object: int = 0
+    pos: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    quat: tuple[float, float, float, float] = (1.0, 0.0, 0.0, 0.0)
+
+
+@dataclass(frozen=True, kw_only=True)
+class PairRecipe:
+    """A bimanual type's pair test: each side's placement and the shared bodies (pair frame)."""
+
+    placements: Mapping[str, PairPlacement]
+    bodies: Sequence[BodyRecipe]
+    carried: Mapping[str, int] = field(default_factory=dict)  # side -> a hold test of its role it brings along
+
+
+def design_pair(
+    role_objects: Mapping[str, Sequence[RepresentativeObject]],
+    recipe: PairRecipe,
+    family: str = "leap",
+    role_holds: Mapping[str, Sequence[HoldTest]] | None = None,
+):
+    """The :class:`~typetele.library.schema.PairSpec` of a pair recipe: each palm's pose in the pair
+    frame, from where its role object (stored in the right palm frame, mirrored for the left hand)
+    must sit, and the shared bodies (plus any a side carries: the bodies of one of its role's hold
+    tests, moved along with its palm). ``role_objects`` / ``role_holds`` map side -> that side's."""
+    import mujoco
+
+    from typetele.library.physics import body_in_hand, body_transformed
+    from typetele.library.schema import PairSpec, PalmPose
+
+    palms = {}
+    for side, place in recipe.placements.items():
+        hand = load_hand(f"{family}_{side}")
+        obj = object_for_hand(role_objects[side][place.object], hand)
+        inv_quat = np.zeros(4)
+        mujoco.mju_negQuat(inv_quat, np.asarray(obj.quat, dtype=float))
+        inv_pos = np.zeros(3)
+        mujoco.mju_rotVecQuat(inv_pos, -np.asarray(obj.pos, dtype=float), inv_quat)  # palm in the object frame
+        quat = np.zeros(4)
+        mujoco.mju_mulQuat(quat, np.asarray(place.quat, dtype=float), inv_quat)
+        pos = np.zeros(3)
+        mujoco.mju_rotVecQuat(pos, inv_pos, np.asarray(place.quat, dtype=float))
+        pos += np.asarray(place.pos, dtype=float)
+        palms[side] = PalmPose(
+            pos=tuple(float(round(v, 5)) for v in pos),  # type: ignore[arg-type]
+            quat=tuple(float(round(v, 6)) for v in quat / np.linalg.norm(quat)),  # type: ignore[arg-type]
+        )
+    bodies = [HoldBody(name=b.name, mass=b.mass, parts=tuple(b.parts), hinge=b.hinge) for b in recipe.bodies]
+    for side, index in recipe.carried.items():
+        hand = load_hand(f"{family}_{side}")
+        for body in (role_holds or {})[side][index].bodies:
+            moved = body_transformed(body_in_hand(body, hand), palms[side].pos, palms[side].quat)
+            bodies.append(_rounded_body(moved))
+    return PairSpec(palms=palms, bodies=tuple(bodies))
+
+
+def _rounded_body(body: HoldBody) -> HoldBody:
+    def r(values, digits=5):
+        return tuple(float(round(v, digits)) for v in values)
+
+    parts = tuple(Part(shape=p.shape, size=r(p.size), pos=r(p.pos), quat=r(p.quat, 6)) for p in body.parts)
+    hinge = body.hinge
+    if hinge is not None:
+        hinge = Hinge(to=hinge.to, pos=r(hinge.pos), axis=r(hinge.axis), range=r(hinge.range, 4))  # type: ignore[arg-type]
+    return HoldBody(name=body.name, mass=body.mass, parts=parts, hinge=hinge)

@@ -5,7 +5,8 @@ Every hand model's palm frame is its model frame, but the axes differ between fa
 where the fingers point, which way the palm faces and where the thumb is; this module
 measures them: the fingers' direction from each long finger's first joint to its tip with
 the hand straight (all joints 0) along its last link, the palm's facing from where the tips go
-when the flexion joints (those with lopsided limits) bend a little, the thumb side from where the thumb tip lies.
+when the flexion joints (those with lopsided limits) bend a little (then snapped to the palm
+body's nearest box face, where it has one), the thumb side from where the thumb tip lies.
 """
 
 from __future__ import annotations
@@ -44,6 +45,25 @@ class PalmAxes:
         return np.stack([self.fingers, self.thumb, self.normal], axis=1)
 
 
+def _palm_face_normal(hand, data, rough: FloatArray) -> FloatArray | None:
+    """The outward normal of a box face of the palm body closest to ``rough`` (within 30 deg)."""
+    import mujoco
+
+    model = hand.model
+    palm = model.body(hand.spec.palm_body).id if hand.spec.palm_body != "world" else 0
+    best, normal = np.cos(np.radians(30)), None
+    for g in range(model.ngeom):
+        if model.geom_bodyid[g] != palm or model.geom_type[g] != mujoco.mjtGeom.mjGEOM_BOX:
+            continue
+        axes = data.geom_xmat[g].reshape(3, 3)
+        for k in range(3):
+            for sign in (1.0, -1.0):
+                candidate = sign * axes[:, k]
+                if candidate @ rough > best:
+                    best, normal = float(candidate @ rough), candidate.copy()
+    return normal
+
+
 @functools.cache
 def palm_axes(hand_name: str) -> PalmAxes:
     """The :class:`PalmAxes` of hand model ``hand_name`` (cached)."""
@@ -78,6 +98,11 @@ def palm_axes(hand_name: str) -> PalmAxes:
     normal = np.mean(flex_moves, axis=0)
     normal -= normal @ fingers * fingers
     normal /= np.linalg.norm(normal)
+    face = _palm_face_normal(hand, data, normal)
+    if face is not None:  # the palm's own front face, where its geometry has one
+        normal = face
+        fingers -= fingers @ normal * normal
+        fingers /= np.linalg.norm(fingers)
     thumb = np.cross(normal, fingers)
     thumb_tip = tips[hand.fingers.index("thumb")]
     if (thumb_tip - np.mean(bases, axis=0)) @ thumb < 0:

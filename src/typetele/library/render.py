@@ -20,9 +20,10 @@ import numpy.typing as npt
 
 from typetele.library.schema import ManipulationType, Part
 
+os.environ.setdefault("MUJOCO_GL", "egl")  # headless, before MuJoCo's first import picks a backend
 FloatArray = npt.NDArray[np.float64]
 VIEW_TITLES = {"palm": "palm side", "side": "side"}
-OUTLINE_EXTENT = 0.09  # m: objects with a larger half-extent are drawn as outlines
+OUTLINE_EXTENT = 0.06  # m: objects with a larger half-extent are drawn as outlines
 OBJECT_RGBA = (0.95, 0.62, 0.2, 0.85)
 OUTLINE_RGBA = (0.85, 0.45, 0.1, 1.0)
 FILL_RGBA = (0.95, 0.62, 0.2, 0.10)
@@ -72,7 +73,8 @@ def outline_segments(part: Part) -> list[tuple[FloatArray, FloatArray]]:
         for k in range(4):
             a = k * math.pi / 2
             p = np.array([r * math.cos(a), r * math.sin(a), 0.0])
-            edges.append((p - [0, 0, h], [*p, 0, 0, h]))
+            up = np.array([0.0, 0.0, h])
+            edges.append((p - up, p + up))
         return edges
     if part.shape == "sphere":
         r = s[0]

@@ -1,0 +1,129 @@
+"""Every physics test of a type on one hand: its hold tests, function test, pair test and checks.
+
+:func:`run_type_tests` runs, for one type and one hand model, what applies to it: the static checks
+of :mod:`typetele.library.checks` (self-collision along stretch -> contract, intended fingers
+touching their objects), each hold test of the hand's role (:mod:`typetele.library.hold_test`),
+the function test of a non-grasp type (:mod:`typetele.library.function_test`) and, for a
+bimanual type, the pair test with the other hand of the same family. ``typetele library test``
+prints the result per type and as a table.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+from typetele.library.function_test import FunctionResult, function_test
+from typetele.library.hold_test import DIRECTIONS, HoldResult, hold_test, pair_test
+from typetele.library.schema import ManipulationType
+
+
+@dataclass
+class TypeTestReport:
+    """All tests of one type on one hand.
+
+    Attributes:
+        type_id, hand: what was tested.
+        self_collision: problems of the self-collision check (empty: none).
+        checks: other problems of the static checks.
+        holds: the role's hold tests.
+        function: the function test, for a non-grasp type.
+        pair: the pair test, for a bimanual type.
+    """
+
+    type_id: str
+    hand: str
+    self_collision: list[str] = field(default_factory=list)
+    checks: list[str] = field(default_factory=list)
+    holds: list[HoldResult] = field(default_factory=list)
+    function: FunctionResult | None = None
+    pair: HoldResult | None = None
+
+    @property
+    def ok(self) -> bool:
+        return (
+            not self.self_collision
+            and not self.checks
+            and all(h.ok for h in self.holds)
+            and (self.function is None or self.function.ok)
+            and (self.pair is None or self.pair.ok)
+        )
+
+    def as_dict(self) -> dict[str, object]:
+        return {
+            "type": self.type_id,
+            "hand": self.hand,
+            "ok": self.ok,
+            "self_collision": {"ok": not self.self_collision, "problems": self.self_collision},
+            "checks": {"ok": not self.checks, "problems": self.checks},
+            "holds": [h.as_dict() for h in self.holds],
+            "function": self.function.as_dict() if self.function is not None else None,
+            "pair": self.pair.as_dict() if self.pair is not None else None,
+        }
+
+
+def run_type_tests(kind: ManipulationType, hand_name: str, vectors, *, pair: bool = True) -> TypeTestReport:
+    """Run every test of ``kind`` that applies on ``hand_name``; ``vectors`` is ``TypeLibrary.vectors``.
+
+    A bimanual type is tested in the role its side takes (and, with ``pair``, as a pair with the
+    same family's other hand).
+    """
+    from typetele.library.checks import check_role
+    from typetele.robots.hands import load_hand
+
+    hand = load_hand(hand_name)
+    role = kind.hand_roles.get(hand.spec.side, next(iter(kind.roles)))
+    v = vectors(kind.id, hand_name, role)
+    report = TypeTestReport(kind.id, hand_name)
+    static = check_role(kind, role, hand_name, v.stretch, v.contract)
+    for problem in static.problems:
+        (report.self_collision if problem.startswith("self-collision") else report.checks).append(problem)
+    for hold in kind.roles[role].holds:
+        report.holds.append(hold_test(hand_name, v.stretch, v.contract, hold))
+    if kind.function is not None:
+        report.function = function_test(kind, hand_name, v.stretch, v.contract)
+    if pair and kind.pair is not None:
+        report.pair = pair_test(kind, hand.spec.family, vectors)
+    return report
+
+
+# --------------------------------------------------------------------------- tables
+
+
+def _hold_cell(result: HoldResult | None) -> list[str]:
+    if result is None:
+        return ["" for _ in DIRECTIONS]
+    return [f"{result.displacement[d] * 1000:.0f}" if d in result.displacement else "" for d in DIRECTIONS]
+
+
+def table_rows(reports: Sequence[TypeTestReport]) -> list[list[str]]:
+    """One row per hold test (or per type without one): type, hand, test, mm per direction, function,
+    self-collision, verdict."""
+    rows = []
+    for report in reports:
+        function = ""
+        if report.function is not None:
+            function = f"{report.function.test}: {'pass' if report.function.ok else 'FAIL'}"
+        collision = "none" if not report.self_collision else "YES"
+        tests: list[tuple[str, HoldResult | None]] = [(h.name, h) for h in report.holds]
+        if report.pair is not None:
+            tests.append(("pair", report.pair))
+        if not tests:
+            tests = [("-", None)]
+        for name, result in tests:
+            ok = report.ok if result is None else (result.ok and not report.self_collision and not report.checks)
+            rows.append(
+                [report.type_id, report.hand, name, *_hold_cell(result), function, collision, "pass" if ok else "FAIL"]
+            )
+    return rows
+
+
+TABLE_HEADER = ["type", "hand", "hold test", *(f"{d} mm" for d in DIRECTIONS), "function", "self-collision", "result"]
+
+
+def markdown_table(reports: Sequence[TypeTestReport]) -> str:
+    """The reports as a markdown table (hold displacement per gravity direction in mm)."""
+    lines = ["| " + " | ".join(TABLE_HEADER) + " |", "|" + "---|" * len(TABLE_HEADER)]
+    for row in table_rows(reports):
+        lines.append("| " + " | ".join(row) + " |")
+    return "\n".join(lines)
