@@ -132,18 +132,36 @@ def faults(
     _report(run_faults_bench(floods=floods, seed=seed), json_output)
 
 
+@app.command("live")
+@wrap_errors
+def live(
+    seconds: float = typer.Option(20.0, help="Seconds measured per mode (after a warm-up)."),
+    modes: str = typer.Option("none,console,browser", help="Comma-separated: none, console, browser."),
+    json_output: bool = typer.Option(False, "--json", help="End with one JSON line of the figures."),
+) -> None:
+    """A live session in real time: glove sample to hand command, loop tick and jitter, the console's rate and cost."""
+    from typetele.bench.live import run_live_bench
+
+    result = run_live_bench(seconds=seconds, modes=tuple(m.strip() for m in modes.split(",") if m.strip()),
+                            log=lambda text: typer.echo(text, err=True))
+    _report(result, json_output)
+
+
 @app.command("teleop")
 @wrap_errors
 def teleop(
     tasks: str = typer.Option("all", "--tasks", help="Comma-separated task names, or 'all' (the paper's nine)."),
     trials: int = typer.Option(20, "--trials", min=1, help="Trials per task and system."),
-    seed: int = typer.Option(0, "--seed", min=0, help="Seed of the first trial; trial k uses seed + k."),
+    seed: int = typer.Option(1000, "--seed", min=0, help="First trial's seed; trial k uses seed + k (tuning: 0-99)."),
     systems: str = typer.Option("type_guided,retargeting", "--systems", help="Comma-separated systems to run."),
     workers: int | None = typer.Option(None, "--workers", min=1, help="Processes (default: one per CPU core)."),
     out: Path = typer.Option(
         Path("out/bench_teleop"), "--out", callback=folder_path, help="Folder for the table, chart and frames."
     ),
     frames: bool = typer.Option(True, "--frames/--no-frames", help="Render a frame of each failure kind."),
+    operator: str = typer.Option("practised", "--operator", help="The operator model: practised or scripted."),
+    corrections: bool = typer.Option(True, "--corrections/--no-corrections",
+                                     help="Let the operator correct the retrieved plan's types (off: as retrieved)."),
     json_output: bool = typer.Option(False, "--json", help="End with one JSON line: {\"results\": [...]}."),
 ) -> None:
     """The paper's teleoperation experiment (Table 1) in simulation: type-guided against retargeting."""
@@ -157,7 +175,8 @@ def teleop(
 
         empty = "--tasks" if not names else "--systems"
         raise TypeteleError(f"{empty} names nothing; valid: comma-separated names (--tasks also takes 'all')")
-    config = ExperimentConfig(tasks=names, trials=trials, seed=seed, systems=chosen_systems, workers=workers, out=out)
+    config = ExperimentConfig(tasks=names, trials=trials, seed=seed, systems=chosen_systems, workers=workers, out=out,
+                              failure_frames=frames, operator=operator, corrections=corrections)
     report = run_experiment(config, log=lambda text: typer.echo(text, err=True))
     from typetele.experiment.report import markdown_table
 
@@ -166,8 +185,8 @@ def teleop(
     for name, path in report["files"].items():
         typer.echo(f"{name}: {', '.join(path) if isinstance(path, list) else path}")
     if json_output:
-        print_json({"results": [{k: r[k] for k in ("task", "system", "success_rate", "t_all_s", "t_single_s",
-                                                     "trials")} for r in report["results"]]})
+        keys = ("task", "system", "success_rate", "t_all_s", "t_single_s", "trials", "corrections", "errors")
+        print_json({"results": [{k: r[k] for k in keys} for r in report["results"]]})
 
 
 @app.command("leap")
@@ -183,3 +202,63 @@ def leap(
 
     result = run_leap_bench(cycles=cycles, threaded_seconds=seconds, rate_hz=rate_hz)
     _report(result, json_output)
+
+
+@app.command("link")
+@wrap_errors
+def link(
+    commands: int = typer.Option(2000, min=10, help="Commands (zero twists and hand targets) to time."),
+    rate_hz: float = typer.Option(200.0, "--rate", callback=positive, help="Commands per second."),
+    kills: int = typer.Option(3, min=1, max=50, help="Operator processes to kill mid-motion."),
+    watchdog: float = typer.Option(0.2, "--watchdog", callback=positive, help="The station's watchdog, s."),
+    json_output: bool = typer.Option(False, "--json", help="End with one JSON line of the figures."),
+) -> None:
+    """Operator-to-robot latency p50/p99 on loopback (two processes) and link loss (SIGKILL) to arms at rest."""
+    import sys
+
+    from typetele.bench.link import run_link_bench
+    from typetele.cli.station_cmds import GIL_SWITCH_INTERVAL_S
+
+    sys.setswitchinterval(GIL_SWITCH_INTERVAL_S)
+    result = run_link_bench(commands=commands, rate_hz=rate_hz, kills=kills, watchdog_s=watchdog)
+    _report(result, json_output, number_format=".3f")
+
+
+@app.command("policy")
+@wrap_errors
+def policy(
+    tasks: str = typer.Option("all", "--tasks", help="Comma-separated task names, or 'all' (the paper's nine)."),
+    systems: str = typer.Option("type_guided,retargeting", "--systems", help="Comma-separated systems to run."),
+    demos: int = typer.Option(20, "--demos", min=1, help="Successful demonstrations per task and system."),
+    rollouts: int = typer.Option(10, "--rollouts", min=1, help="Rollouts per policy (on seeds no demo used)."),
+    preset: str = typer.Option("cpu", "--preset", help="Policy preset: ci, cpu or paper."),
+    seed: int = typer.Option(0, "--seed", min=0, help="First demonstration seed."),
+    out: Path = typer.Option(
+        Path("out/bench_policy"), "--out", callback=folder_path, help="Folder for stores, policies and videos."
+    ),
+    max_attempts: int | None = typer.Option(None, "--max-attempts", min=1,
+                                            help="Seeds tried per task and system (default: 3 x --demos)."),
+    steps: int | None = typer.Option(None, "--steps", min=1, help="Training steps (default: the preset's)."),
+    width: int = typer.Option(640, "--width", min=2, help="Camera image width, px."),
+    height: int = typer.Option(480, "--height", min=2, help="Camera image height, px."),
+    threads: int | None = typer.Option(None, "--threads", min=1, help="CPU threads for torch (default: all)."),
+    rollout_seconds: float | None = typer.Option(None, "--rollout-seconds", callback=positive,
+                                                 help="Longest rollout, simulated s (default: 1.5 x the limit)."),
+    videos: bool = typer.Option(True, "--videos/--no-videos", help="Write a video of every rollout."),
+    json_output: bool = typer.Option(False, "--json", help="End with one JSON line: {\"results\": [...]}."),
+) -> None:
+    """The paper's Table 2 in simulation: iDP3 policies from each system's demonstrations, rolled out."""
+    from typetele.policy.bench import RESULT_KEYS, PolicyBenchConfig, markdown_table, run_policy_bench
+    from typetele.sim.tasks import TASKS
+
+    names = list(TASKS) if tasks.strip() == "all" else [t.strip() for t in tasks.split(",") if t.strip()]
+    chosen = [s.strip() for s in systems.split(",") if s.strip()]
+    config = PolicyBenchConfig(tasks=names, systems=chosen, demos=demos, rollouts=rollouts, preset=preset, seed=seed,
+                               out=out, max_attempts=max_attempts, steps=steps, width=width, height=height,
+                               threads=threads, rollout_s=rollout_seconds, videos=videos)
+    report = run_policy_bench(config, log=lambda text: typer.echo(text, err=True))
+    typer.echo(markdown_table(report["results"], report["details"]))
+    typer.echo(f"\nrollout seeds {report['rollout_seeds'][0]}..{report['rollout_seeds'][-1]}; "
+               f"{report['wall_s']:.0f} s wall; files in {out}")
+    if json_output:
+        print_json({"results": [{k: r[k] for k in RESULT_KEYS} for r in report["results"]]})
