@@ -100,34 +100,47 @@ def test_a_reachable_adjustment_reports_its_small_residual() -> None:
 
 
 def test_an_adjustment_that_lands_beyond_the_tolerance_is_refused_naming_finger_and_residual() -> None:
-    """A 3 mm request on the curved-handle thumb lands about 1.4 mm off: under the old 2 mm gate, over 1 mm."""
+    """A 3 mm request on the hook grasp's thumb lands about 1.2 mm off: under the old 2 mm gate, over 1 mm."""
     library = TypeLibrary.load([])
     offset = FingertipOffset(finger="thumb", translation=(0.003, 0.0, 0.0), frame="palm")
     with pytest.raises(TypeteleError) as caught:
-        adjust_type(library, "curved_handle_grasp", [offset], new_id="curved_wide")
+        adjust_type(library, "hook_grasp", [offset], new_id="hook_wide")
     message = str(caught.value)
     assert "thumb" in message and "1.00 mm" in message and " mm from its target" in message
     # a stated, larger tolerance accepts it and the residual it reports is the real landing error
     from typetele.library.adjust import adjust_type_report
 
-    adjusted = adjust_type_report(library, "curved_handle_grasp", [offset], new_id="curved_wide", tolerance=2.5e-3)
+    adjusted = adjust_type_report(library, "hook_grasp", [offset], new_id="hook_wide", tolerance=2.5e-3)
     residual = adjusted.residuals[("hand", "leap_right", "contract")]["thumb"]
-    q = library.vectors("curved_handle_grasp", "leap_right").contract
-    new_q = library.with_type(adjusted.kind).vectors("curved_wide", "leap_right").contract
+    q = library.vectors("hook_grasp", "leap_right").contract
+    new_q = library.with_type(adjusted.kind).vectors("hook_wide", "leap_right").contract
     assert 1.0 < residual * 1000 == pytest.approx(_landing_error_mm(new_q, q, "thumb", offset.translation), abs=1e-3)
     assert f"{residual * 1000:.2f} mm" in message
 
 
 def test_cli_prints_the_residual_and_refuses_beyond_its_tolerance(tmp_path) -> None:
     runner = CliRunner()
-    args = ["library", "adjust", "curved_handle_grasp", "--finger", "thumb", "--offset", "0.003,0,0",
-            "--frame", "palm", "--new-id", "curved_wide", "--out", str(tmp_path)]
+    args = [
+        "library",
+        "adjust",
+        "hook_grasp",  # its thumb cannot move 3 mm along the fingers exactly: about 1.2 mm short
+        "--finger",
+        "thumb",
+        "--offset",
+        "0.003,0,0",
+        "--frame",
+        "palm",
+        "--new-id",
+        "hook_wide",
+        "--out",
+        str(tmp_path),
+    ]
     refused = runner.invoke(app, args)
     assert refused.exit_code == 2
     assert len(refused.output.strip().splitlines()) == 1 and "thumb" in refused.output and "tolerance" in refused.output
-    assert not (tmp_path / "curved_wide.json").exists()
+    assert not (tmp_path / "hook_wide.json").exists()
     accepted = runner.invoke(app, [*args, "--tolerance", "2.5"])
     assert accepted.exit_code == 0, accepted.output
     lines = [line for line in accepted.output.splitlines() if line.startswith("residual leap_right")]
     assert len(lines) == 1 and "thumb 1." in lines[0] and "tolerance 2.50 mm" in lines[0]
-    assert (tmp_path / "curved_wide.json").exists()
+    assert (tmp_path / "hook_wide.json").exists()

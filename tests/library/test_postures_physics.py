@@ -30,18 +30,37 @@ def test_every_grasp_type_has_a_design_object_of_its_size_class() -> None:
 
 
 def test_pinch_apertures_follow_object_size() -> None:
-    """A tiny-object pinch closes tighter than a sphere grasp: thumb-to-index tip gap (m)."""
+    """A tiny-object pinch closes tighter than a sphere grasp: the gap between the thumb's and the
+    index's links (their pads meet in a tip pinch) and between their tip centres, m."""
+    import mujoco
+
     from typetele.kinematics import FingertipFK
+    from typetele.library.posture_scene import build_posture_scene
     from typetele.robots import load_hand
 
     fk = FingertipFK(load_hand("leap_right"))
+    scene = build_posture_scene("leap_right")
+    model = scene.model
 
-    def gap(type_id: str) -> float:
+    def geoms(finger: str) -> list[int]:
+        return [
+            g
+            for g in range(model.ngeom)
+            if model.geom_bodyid[g] in scene.finger_bodies(finger) and model.geom_contype[g]
+        ]
+
+    def pad_gap(type_id: str) -> float:
+        scene.pose(LIBRARY.vectors(type_id, "leap_right").contract)
+        return min(
+            mujoco.mj_geomDistance(model, scene.data, a, b, 0.2, None) for a in geoms("thumb") for b in geoms("index")
+        )
+
+    def tip_gap(type_id: str) -> float:
         tips = fk.positions(LIBRARY.vectors(type_id, "leap_right").contract)
         return float(np.linalg.norm(tips[0] - tips[1]))
 
-    assert gap("tip_pinch") < gap("tripod_pinch") < gap("power_sphere_grasp")
-    assert gap("tip_pinch") < 0.03
+    assert pad_gap("tip_pinch") < pad_gap("tripod_pinch") < pad_gap("power_sphere_grasp")
+    assert pad_gap("tip_pinch") < 0.001 and tip_gap("tip_pinch") < 0.02
 
 
 def test_the_checker_catches_a_posture_that_misses_its_object() -> None:

@@ -50,7 +50,9 @@ def test_inspire_coupling_is_the_urdf_mimic_table(side: str) -> None:
         mimic = joint.find("mimic")
         if mimic is not None and joint.get("name") in hand.joint_names:
             mimics[joint.get("name")] = (
-                mimic.get("joint"), float(mimic.get("offset", 0.0)), float(mimic.get("multiplier", 1.0))
+                mimic.get("joint"),
+                float(mimic.get("offset", 0.0)),
+                float(mimic.get("multiplier", 1.0)),
             )
     coupling = joint_coupling(hand)
     got = {

@@ -1,4 +1,4 @@
-"""``typetele library ...``: list, show, validate, render and gallery of the type library."""
+"""``typetele library ...``: list, show, validate, render, gallery and physics tests of the type library."""
 
 from __future__ import annotations
 
@@ -142,9 +142,7 @@ def validate(
     if not report.valid:
         print_error(f"no type files (*.json) in {', '.join(str(p) for p in paths)}")
         raise typer.Exit(code=2)
-    console.print(
-        f"[green]ok[/]: {len(report.valid)} types valid on {', '.join(report.hands)}", highlight=False
-    )
+    console.print(f"[green]ok[/]: {len(report.valid)} types valid on {', '.join(report.hands)}", highlight=False)
 
 
 @app.command("render")
@@ -172,9 +170,12 @@ def gallery(
     hand: str = typer.Option("leap_right", "--hand", callback=known_hand, help="Hand model."),
     out: Path = typer.Option(..., "--out", callback=file_path, help="PNG file to write."),
     columns: int = typer.Option(5, min=1, max=100, help="Types per row."),
+    type_ids: list[str] = typer.Option(None, "--type", help="Only these types (repeatable; default: all)."),
+    tile: int = typer.Option(220, min=64, max=1024, help="Pixels per picture (each type has four)."),
     user_dir: list[Path] = USER_DIR,
 ) -> None:
-    """One labelled contact sheet of every type (stretch | contract) for one hand."""
+    """One labelled sheet of every type for one hand: stretch | contract, from the palm side and the
+    side, with the objects they hold (bimanual types as pairs)."""
     from rich.progress import track
 
     from typetele.library.render import contact_sheet
@@ -182,16 +183,77 @@ def gallery(
     library = _load(user_dir)
     from typetele.library.taxonomy import CATEGORIES
 
-    kinds = sorted((t for t in library if hand in t.hands), key=lambda t: CATEGORIES.index(t.category))
+    chosen = [library.get(t) for t in type_ids] if type_ids else list(library)
+    kinds = sorted((t for t in chosen if hand in t.hands), key=lambda t: CATEGORIES.index(t.category))
     if not kinds:
         from typetele.errors import TypeteleError
 
         with_postures = sorted({h for t in library for h in t.hands})
         raise TypeteleError(f"no type has postures for hand {hand!r}; valid: {', '.join(with_postures)}")
-    sheet = contact_sheet(kinds, hand, library.vectors, columns=columns, progress=lambda it: track(it, "rendering"))
+    sheet = contact_sheet(
+        kinds, hand, library.vectors, columns=columns, tile=tile, progress=lambda it: track(it, "rendering")
+    )
     out.parent.mkdir(parents=True, exist_ok=True)
     sheet.save(out)
     typer.echo(f"wrote {out} ({len(kinds)} types)")
+
+
+@app.command("test")
+@wrap_errors
+def test_types(
+    type_ids: list[str] = typer.Argument(None, help="Type ids (default: every type)."),
+    hand: list[str] = typer.Option(
+        ["leap_right"], "--hand", callback=lambda v: [known_hand(h) for h in v], help="Hand model (repeatable)."
+    ),
+    json_output: bool = typer.Option(False, "--json", help="Print one JSON report instead of a table."),
+    markdown: Path | None = typer.Option(
+        None, "--markdown", callback=file_path, help="Also write the table as markdown to this file."
+    ),
+    user_dir: list[Path] = USER_DIR,
+) -> None:
+    """Physics tests of types: hold tests (object displacement per gravity direction), the function test
+    of a non-grasp type, the pair test of a bimanual one, and self-collision. Exit code 1 if any fails."""
+    from typetele.library.type_tests import TABLE_HEADER, markdown_table, run_type_tests, table_rows
+
+    library = _load(user_dir)
+    kinds = [library.get(t) for t in type_ids] if type_ids else list(library)
+    reports = []
+    for kind in kinds:
+        for i, hand_name in enumerate(hand):
+            if hand_name not in kind.hands:
+                continue
+            family_done = any(h.rsplit("_", 1)[0] == hand_name.rsplit("_", 1)[0] for h in hand[:i])
+            reports.append(run_type_tests(kind, hand_name, library.vectors, pair=not family_done))
+    if not reports:
+        from typetele.errors import TypeteleError
+
+        raise TypeteleError(f"no type of {', '.join(t.id for t in kinds)} has postures for {', '.join(hand)}")
+    failed = sum(not r.ok for r in reports)
+    if markdown is not None:
+        markdown.parent.mkdir(parents=True, exist_ok=True)
+        markdown.write_text(markdown_table(reports) + "\n", encoding="utf-8")
+    if json_output:
+        print_json(
+            {"hands": hand, "types": [r.as_dict() for r in reports], "passed": len(reports) - failed, "failed": failed}
+        )
+    else:
+        from rich.table import Table
+
+        table = Table(title=f"type tests on {', '.join(hand)}: {len(reports) - failed} of {len(reports)} pass")
+        for column in TABLE_HEADER:
+            table.add_column(column, justify="right" if column.endswith("mm") else "left")
+        for row in table_rows(reports):
+            table.add_row(*row)
+        console.print(table)
+        for report in reports:
+            problems = report.self_collision + report.checks
+            problems += [f"hold {h.name}: {p}" for h in report.holds for p in h.problems]
+            problems += [f"function: {p}" for p in (report.function.problems if report.function else [])]
+            problems += [f"pair: {p}" for p in (report.pair.problems if report.pair else [])]
+            for problem in problems:
+                print_error(f"{report.type_id} on {report.hand}: {problem}", label="fail")
+    if failed:
+        raise typer.Exit(1)
 
 
 @app.command("design")
@@ -245,7 +307,9 @@ def adjust(
         "tip", "--frame", callback=one_of("tip", "palm"), help="Offset frame: tip (the fingertip's own) or palm."
     ),
     which: str = typer.Option(
-        "contract", "--which", callback=one_of("stretch", "contract", "both"),
+        "contract",
+        "--which",
+        callback=one_of("stretch", "contract", "both"),
         help="Posture to adjust: stretch, contract or both.",
     ),
     new_id: str = typer.Option(..., "--new-id", help="Id of the adjusted type."),
@@ -253,7 +317,9 @@ def adjust(
         ..., "--out", callback=folder_path, help="User library directory to write the new type file into."
     ),
     tolerance: float = typer.Option(
-        1.0, "--tolerance", callback=number_in(0.0, 100.0, low_open=True),
+        1.0,
+        "--tolerance",
+        callback=number_in(0.0, 100.0, low_open=True),
         help="Refuse if a fingertip would land further than this from its target, mm.",
     ),
     user_dir: list[Path] = USER_DIR,

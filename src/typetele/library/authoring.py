@@ -25,9 +25,9 @@ def _rounded(names: tuple[str, ...], values: Any) -> dict[str, float]:
 def redesign(type_id: str, *, directory: Path = BUILTIN_DIR, log: Callable[[str], None] = print) -> Path:
     """Design every role of built-in type ``type_id`` on the LEAP hands and rewrite its file.
 
-    Attributes, names, descriptions and operator notes in the file are kept; ``objects``,
-    ``holds`` and ``postures`` of each role are replaced. Each mirror hand must pass the same
-    checks and hold tests. Returns the file written.
+    Attributes, names, descriptions, operator notes and other hands' postures in the file are
+    kept; ``objects``, ``holds`` and the LEAP ``postures`` of each role are replaced. Each mirror
+    hand must pass the same checks and hold tests. Returns the file written.
     """
     from typetele.library.recipes_leap import PAIRS, RECIPES
 
@@ -65,7 +65,8 @@ def redesign(type_id: str, *, directory: Path = BUILTIN_DIR, log: Callable[[str]
             role["objects"] = [o.as_dict() for o in result.objects]
         if result.holds:
             role["holds"] = [h.as_dict() for h in result.holds]
-        role["postures"] = postures
+        # other hands' postures (derived by ``library transfer``) are kept; re-run the transfer after a redesign
+        role["postures"] = {**role.get("postures", {}), **postures}
         log(f"{type_id}/{role_name}: designed (variant {attempt}): checks and {len(result.holds)} hold tests pass")
     if type_id in PAIRS:
         sides = data["hand_roles"]

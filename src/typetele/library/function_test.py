@@ -9,9 +9,10 @@ closes, as in the hold tests), then moves the wrist and measures the fixture:
 - ``palm_press``: a spring-loaded plate facing the palm; the wrist pushes 3 cm along the
   palm's normal. The plate must go in at least 12 mm with the palm in contact, carrying at
   least a quarter of the push.
-- ``index_poke``: a spring-loaded button (1.6 cm, 8 mm travel) on a panel, in line with the
-  index fingertip; the wrist moves 1.6 cm along the index's last link. The button must go in at
-  least 5 mm, touched by the index alone; no other finger and not the palm touches the panel.
+- ``index_poke``: a spring-loaded button (1.6 cm, 6 mm travel) standing 4 mm out of a panel (in a
+  hole the fingertip fits), in line with the index fingertip; the wrist moves 1.6 cm along the
+  index's last link. The button must go in at least 3 mm, touched by the index alone; no other
+  finger and not the palm touches the panel.
 - ``hook_pull``: a drawer (a slide with 3 N of friction) whose handle bar is the type's design
   object; the fingers close round it, then the wrist pulls 8 cm back along the fingers. The
   drawer must open at least 6 cm.
@@ -25,7 +26,7 @@ closes, as in the hold tests), then moves the wrist and measures the fixture:
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
 import mujoco
@@ -35,12 +36,15 @@ import numpy.typing as npt
 from typetele.library.hand_frame import PalmAxes, palm_axes
 from typetele.library.hold_test import CLOSE_S, GRAVITY
 from typetele.library.physics import PALM, HandPlacement, PhysicsScene, build_physics_scene
-from typetele.library.schema import ManipulationType, Part
+from typetele.library.schema import FIXED, ManipulationType, Part
 from typetele.robots.hands import load_hand
 
 FloatArray = npt.NDArray[np.float64]
 FIXTURE_RGBA = (0.55, 0.62, 0.72, 1.0)
 SETTLE_S = 0.2
+BUTTON_PROUD = 0.004  # m the button stands out of its panel
+BUTTON_TRAVEL = 0.006  # m
+BUTTON_PRESSED = 0.003  # m of travel that counts as a press
 
 
 @dataclass
@@ -209,31 +213,39 @@ def _poke_fixture(hand_name: str, q: FloatArray, axes: PalmAxes) -> Fixture:
     index_reach = float(hand_points(hand_name, q, "index").dot(d).max())
     face = index_reach + 0.005  # the button's face, 5 mm beyond the fingertip
     base = tip + (face - tip @ d) * d
-    button = Part(shape="box", size=(0.008, 0.008, 0.004), pos=tuple(base + 0.004 * d), quat=_quat_z_to(d))
-    panel = Part(
-        shape="box", size=(0.12, 0.12, 0.005), pos=tuple(base + (0.004 + 0.008 + 0.005) * d), quat=_quat_z_to(d)
-    )
+    button = Part(shape="box", size=(0.008, 0.008, 0.005), pos=tuple(base + 0.005 * d), quat=_quat_z_to(d))
+    # the panel's face is 4 mm behind the button's (a finger as long as the index meets it); the
+    # button sits in a 3.6 cm square hole, the panel is the four plates round it
+    quat = _quat_z_to(d)
+    frame = np.zeros(9)
+    mujoco.mju_quat2Mat(frame, np.asarray(quat))
+    u, v = frame.reshape(3, 3)[:, 0], frame.reshape(3, 3)[:, 1]
+    centre = base + (BUTTON_PROUD + 0.005) * d
+    hole, half = 0.018, 0.12  # the hole takes the whole fingertip (2 x 3 cm)
+    side = (half - hole) / 2
+    plates = [
+        Part(shape="box", size=(side, half, 0.005), pos=tuple(centre + sign * (hole + side) * u), quat=quat)
+        for sign in (-1.0, 1.0)
+    ] + [
+        Part(shape="box", size=(hole, side, 0.005), pos=tuple(centre + sign * (hole + side) * v), quat=quat)
+        for sign in (-1.0, 1.0)
+    ]
 
     def build(spec):
-        _slide_body(spec, "button", button, d, stiffness=150.0, damping=2.0, travel=(-0.0005, 0.0085), mass=0.01)
-        _static(spec, "panel", panel)
+        _slide_body(spec, "button", button, d, stiffness=150.0, damping=2.0, travel=(-0.0005, BUTTON_TRAVEL), mass=0.01)
+        for k, plate in enumerate(plates):
+            _static(spec, f"panel{k}", plate)
 
-    return Fixture(build, [button, panel], motion=0.016 * d, motion_s=0.8, gravity=np.zeros(3))
+    return Fixture(build, [button, *plates], motion=0.016 * d, motion_s=0.8, gravity=np.zeros(3))
 
 
-def hook_bar(hand_name: str, stretch: FloatArray, contract: FloatArray, axes: PalmAxes) -> Part:
-    """A 12 mm handle bar inside the hook the curled fingers make at ``contract``: across the
-    fingers that bend (not the thumb), half-way between each one's middle joint and its tip."""
+def hook_bar(hand_name: str, contract: FloatArray, axes: PalmAxes, hooking: Sequence[str]) -> Part:
+    """A 12 mm handle bar inside the hook the ``hooking`` fingers make at ``contract``: across them,
+    half-way between each one's middle joint and its tip."""
     hand = load_hand(hand_name)
     data = mujoco.MjData(hand.model)
     data.qpos[:] = contract
     mujoco.mj_kinematics(hand.model, data)
-    hooking = [
-        f
-        for f in hand.fingers
-        if f != "thumb"
-        and np.abs(contract[list(hand.finger_joints[f])] - stretch[list(hand.finger_joints[f])]).max() > 0.3
-    ]
     points = []
     for finger in hooking:
         chain = hand.finger_joints[finger]
@@ -246,17 +258,21 @@ def hook_bar(hand_name: str, stretch: FloatArray, contract: FloatArray, axes: Pa
     return Part(shape="cylinder", size=(0.006, half), pos=tuple(centre), quat=_quat_z_to(axes.thumb))
 
 
-def _hook_fixture(hand_name: str, stretch: FloatArray, contract: FloatArray, axes: PalmAxes) -> Fixture:
-    bar = hook_bar(hand_name, stretch, contract, axes)
+def _hook_fixture(kind: ManipulationType, hand_name: str, contract: FloatArray, axes: PalmAxes) -> Fixture:
+    hand = load_hand(hand_name)
+    role = kind.role_for(hand.spec.side)
+    hooking = [f for f in hand.fingers if f != "thumb" and role.human_finger(f) != FIXED]
+    bar = hook_bar(hand_name, contract, axes, hooking)
     obj = bar
     pull = -axes.fingers
-    # the drawer front hangs below the handle, away from the palm (two posts hold the bar)
     half_len = obj.size[1] if obj.shape in ("cylinder", "capsule") else 0.06
     axis_dir = np.zeros(3)
     mujoco.mju_rotVecQuat(axis_dir, np.array([0.0, 0.0, 1.0]), np.asarray(obj.quat, dtype=float))
-    front_at = np.asarray(obj.pos) - axes.normal * 0.0 + axes.fingers * 0.045
+    # the drawer's face stands beyond the curled fingers, from the bar's level away from the palm
+    # (a hand that does not hook passes over the bar without meeting it)
+    front_at = np.asarray(obj.pos) + axes.normal * 0.05 + axes.fingers * 0.045
     front = Part(
-        shape="box", size=(0.005, half_len + 0.02, 0.06), pos=tuple(front_at), quat=_frame_quat(axes.fingers, axis_dir)
+        shape="box", size=(0.005, half_len + 0.02, 0.05), pos=tuple(front_at), quat=_frame_quat(axes.fingers, axis_dir)
     )
     posts = [
         Part(
@@ -342,7 +358,7 @@ def function_fixture(kind: ManipulationType, hand_name: str, q: FloatArray, stre
     if test == "index_poke":
         return _poke_fixture(hand_name, q, axes)
     if test == "hook_pull":
-        return _hook_fixture(hand_name, stretch, q, axes)
+        return _hook_fixture(kind, hand_name, q, axes)
     if test == "edge_sweep":
         return _sweep_fixture(hand_name, q, axes)
     if test == "palm_up_support":
@@ -354,7 +370,7 @@ def function_fixture_parts(kind: ManipulationType, hand_name: str, library_vecto
     """The fixture's parts (palm frame) for a picture of ``kind`` on ``hand_name``."""
     from typetele.library import TypeLibrary
 
-    vectors = (library_vectors or TypeLibrary.load([]).vectors)(kind.id, hand_name)
+    vectors = (library_vectors or TypeLibrary.load().vectors)(kind.id, hand_name)
     q = vectors.contract if kind.function.posture == "contract" else vectors.stretch  # type: ignore[union-attr]
     return function_fixture(kind, hand_name, q, vectors.stretch).parts
 
@@ -384,13 +400,25 @@ def _move(scene: PhysicsScene, motion: FloatArray, seconds: float, watch: Callab
             watch()
 
 
-def function_test(kind: ManipulationType, hand_name: str, stretch: FloatArray, contract: FloatArray) -> FunctionResult:
-    """Run ``kind``'s function test on ``hand_name`` with its stretch/contract postures (rad)."""
+def function_test(
+    kind: ManipulationType,
+    hand_name: str,
+    stretch: FloatArray,
+    contract: FloatArray,
+    *,
+    fixture_from: FloatArray | None = None,
+) -> FunctionResult:
+    """Run ``kind``'s function test on ``hand_name`` with its stretch/contract postures (rad).
+
+    Args:
+        fixture_from: the posture (rad) the fixture is placed for (default: the tested one); a
+            posture that is not the type's own can be tried against the type's fixture this way.
+    """
     if kind.function is None:
         raise ValueError(f"{kind.id} has no function test")
     test = kind.function.test
     tested = contract if kind.function.posture == "contract" else stretch
-    fixture = function_fixture(kind, hand_name, tested, stretch)
+    fixture = function_fixture(kind, hand_name, tested if fixture_from is None else fixture_from, stretch)
     scene = build_physics_scene([HandPlacement(hand_name, movable=True)], extras=fixture.build)
     result = FunctionResult(test)
     scene.reset([stretch])
@@ -450,12 +478,12 @@ def _run_poke(scene, fixture, hand_name, tested, result) -> None:
     result.measures.update(
         pressed_m=pressed, button_touched_by=sorted(seen_button), panel_touched_by=sorted(seen_panel)
     )
-    if pressed < 0.005:
-        result.problems.append(f"the button went in {pressed * 1000:.1f} mm (needs 5)")
+    if pressed < BUTTON_PRESSED:
+        result.problems.append(f"the button went in {pressed * 1000:.1f} mm (needs {BUTTON_PRESSED * 1000:.0f})")
     if seen_button - {"index"}:
         result.problems.append(f"the button was touched by {sorted(seen_button - {'index'})}, not the index alone")
-    if seen_panel:
-        result.problems.append(f"the panel was touched by {sorted(seen_panel)}")
+    if seen_panel - {"index"}:
+        result.problems.append(f"the panel was touched by {sorted(seen_panel - {'index'})}")
 
 
 def _geoms_of(scene: PhysicsScene, prefix: str) -> set[int]:

@@ -21,7 +21,7 @@ import numpy as np
 import numpy.typing as npt
 
 from typetele.library.physics import PALM, HandPlacement, PhysicsScene, body_in_hand, build_physics_scene
-from typetele.library.schema import HoldTest, ManipulationType
+from typetele.library.schema import HoldBody, HoldTest, ManipulationType
 from typetele.robots.hands import load_hand
 
 FloatArray = npt.NDArray[np.float64]
@@ -79,6 +79,27 @@ def _label(scene: PhysicsScene, hand: int, finger: str) -> str:
     return finger if len(scene.hands) == 1 else f"{scene.hands[hand].model.spec.side}:{finger}"
 
 
+def close_on(scene: PhysicsScene, stretch: Sequence[FloatArray], contract: Sequence[FloatArray]) -> None:
+    """The closing of the protocol: objects supported while the hands close, then let go to settle."""
+    scene.reset(stretch)
+    scene.support(True)
+    scene.ramp(stretch, contract, CLOSE_S)
+    scene.step(SUPPORT_S)
+    scene.support(False)
+    scene.step(SETTLE_S)
+
+
+def settled_bodies(scene: PhysicsScene, bodies: Sequence[HoldBody]) -> list[HoldBody]:
+    """``bodies`` (as built into ``scene``, in order) moved to where the closed hand holds them now."""
+    from typetele.library.physics import body_transformed
+
+    out = []
+    for body, body_id in zip(bodies, scene.bodies.values(), strict=True):
+        # each test body's frame starts at the scene frame, so its pose now carries its parts along
+        out.append(body_transformed(body, scene.data.xpos[body_id], scene.data.xquat[body_id]))
+    return out
+
+
 def run_hold(
     scene: PhysicsScene,
     stretch: Sequence[FloatArray],
@@ -98,12 +119,7 @@ def run_hold(
     if not scene.bodies:
         raise ValueError(f"hold test {name!r} has no bodies")
     result = HoldResult(name)
-    scene.reset(stretch)
-    scene.support(True)
-    scene.ramp(stretch, contract, CLOSE_S)
-    scene.step(SUPPORT_S)
-    scene.support(False)
-    scene.step(SETTLE_S)
+    close_on(scene, stretch, contract)
     for body_name, body_id in scene.bodies.items():
         result.touching[body_name] = sorted({_label(scene, i, f) for i, f in scene.touching(body_id)})
         if not result.touching[body_name]:
@@ -171,12 +187,37 @@ def pair_test(kind: ManipulationType, family: str, vectors) -> HoldResult:
         stretch.append(v.stretch)
         contract.append(v.contract)
     scene = build_physics_scene(placements, list(kind.pair.bodies))
+    clash = {which: hands_overlap(scene, q) for which, q in (("stretch", stretch), ("contract", contract))}
     result = run_hold(scene, stretch, contract, "pair")
+    for which, depth in clash.items():
+        if depth > HANDS_CLEARANCE:
+            result.problems.append(f"the two hands run into each other at {which} ({depth * 1000:.1f} mm)")
     for side in ("left", "right"):
         touched = [t for labels in result.touching.values() for t in labels if t.startswith(f"{side}:")]
         if not [t for t in touched if not t.endswith(f":{PALM}")] and not touched:
             result.problems.append(f"the {side} hand ({kind.hand_roles[side]}) does not touch the shared object")
     return result
+
+
+HANDS_CLEARANCE = 0.001  # m: the two hands of a pair may not overlap deeper than this
+
+
+def hands_overlap(scene: PhysicsScene, postures: Sequence[FloatArray]) -> float:
+    """Deepest overlap (m) between links of different hands of ``scene`` at ``postures``."""
+    import mujoco
+
+    for hand, q in zip(scene.hands, postures, strict=True):
+        scene.data.qpos[hand.qpos] = q
+    mujoco.mj_fwdPosition(scene.model, scene.data)
+    depth = 0.0
+    for c in scene.data.contact[: scene.data.ncon]:
+        owners = []
+        for g in (c.geom1, c.geom2):
+            body = int(scene.model.geom_bodyid[g])
+            owners.append(next((i for i, h in enumerate(scene.hands) if body in h.labels), -1))
+        if -1 not in owners and owners[0] != owners[1]:
+            depth = max(depth, -float(c.dist))
+    return depth
 
 
 def palm_pose_in(obj_pos: Sequence[float], obj_quat: Sequence[float]) -> tuple[FloatArray, FloatArray]:

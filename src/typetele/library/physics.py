@@ -376,7 +376,8 @@ def build_physics_scene(
     """Compile a scene of hands, test bodies (parts and hinges in the scene frame) and fixtures.
 
     Bodies are named after ``HoldBody.name`` (made safe); a free body gets a weld to the world
-    (:meth:`PhysicsScene.support`) that is off unless a test turns it on.
+    (:meth:`PhysicsScene.support`) that is off unless a test turns it on. Test bodies collide with
+    the hands and fixtures, not with each other (scissors' blades pass through the wire they cut).
     """
     spec = mujoco.MjSpec()
     spec.modelname = "typetele_type_test"
@@ -400,6 +401,10 @@ def build_physics_scene(
             )
             # anchor 0, relative pose identity (the body frame is the scene frame at the start), torquescale 1
             weld.data = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0]
+    test_bodies = list(names.values())
+    for i, first in enumerate(test_bodies):
+        for second in test_bodies[i + 1 :]:
+            spec.add_exclude(bodyname1=first, bodyname2=second)  # test bodies meet the hands, not each other
     if extras is not None:
         extras(spec)
     model = spec.compile()

@@ -751,12 +751,13 @@ PAIRS: dict[str, PairRecipe] = {
         ],
     ),
     # the steadying hand pins the wire (the pair frame is the wire's: its axis z, its free end at +z);
-    # the tool hand's open blades straddle the wire 3 cm out from its centre (placed by a search on the
-    # pair test: the scissors' hinge axis along the wire, the hands clear of each other)
+    # the tool hand's open blades straddle the wire 2.5 cm out from its centre (placed by a search on
+    # the pair test: the scissors' hinge axis along the wire, the hands clear of each other; its
+    # neighbours 30 degrees either way about the wire pass too)
     "stabilize_and_operate": PairRecipe(
         placements={
             "right": PairPlacement(),
-            "left": PairPlacement(object=1, pos=(0.0343, -0.0617, 0.014), quat=(0.8415, 0.2321, -0.0156, -0.4877)),
+            "left": PairPlacement(object=1, pos=(-0.0703, 0.0064, 0.041), quat=(0.1135, -0.05, -0.9713, 0.203)),
         },
         bodies=[BodyRecipe(name="wire", mass=0.002, parts=[cylinder(0.002, 0.04)])],
         carried={"left": 0},
@@ -764,8 +765,8 @@ PAIRS: dict[str, PairRecipe] = {
     # a tall can, the giver at its lower end, the receiver at its upper end from the other side
     "handover": PairRecipe(
         placements={
-            "left": PairPlacement(pos=(0.0, 0.0, -0.06)),
-            "right": PairPlacement(pos=(0.0, 0.0, 0.06), quat=FLIP_Z),
+            "left": PairPlacement(pos=(0.0, 0.0, -0.075)),
+            "right": PairPlacement(pos=(0.0, 0.0, 0.075), quat=FLIP_Z),
         },
         bodies=[BodyRecipe(name="can", mass=0.4, parts=[cylinder(0.033, 0.125)])],
     ),

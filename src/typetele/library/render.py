@@ -86,25 +86,25 @@ def outline_segments(part: Part) -> list[tuple[FloatArray, FloatArray]]:
 
 
 def _add_part(spec, part: Part, name: str) -> None:
+    """``part`` as a mocap body (so each picture can pose it), drawn solid or, when large, as an outline."""
+    import dataclasses
+
     import mujoco
 
     from typetele.library.physics import add_solid
     from typetele.library.shapes import shape_extent
 
-    body = spec.worldbody
+    body = spec.worldbody.add_body(name=name, mocap=True, pos=list(part.pos), quat=list(part.quat))
+    local = dataclasses.replace(part, pos=(0.0, 0.0, 0.0), quat=(1.0, 0.0, 0.0, 0.0))
     if shape_extent(part.shape, part.size) <= OUTLINE_EXTENT or part.shape == "loop":
-        add_solid(body, part, mass=0.0, rgba=OBJECT_RGBA, name=name, contype=0, conaffinity=0, group=2)
+        add_solid(body, local, mass=0.0, rgba=OBJECT_RGBA, name=name, contype=0, conaffinity=0, group=2)
         return
-    add_solid(body, part, mass=0.0, rgba=FILL_RGBA, name=f"{name}_fill", contype=0, conaffinity=0, group=2)
-    quat = np.asarray(part.quat, dtype=float)
+    add_solid(body, local, mass=0.0, rgba=FILL_RGBA, name=f"{name}_fill", contype=0, conaffinity=0, group=2)
     for k, (a, b) in enumerate(outline_segments(part)):
-        pa, pb = np.zeros(3), np.zeros(3)
-        mujoco.mju_rotVecQuat(pa, a, quat)
-        mujoco.mju_rotVecQuat(pb, b, quat)
         body.add_geom(
             name=f"{name}_edge{k}",
             type=mujoco.mjtGeom.mjGEOM_CAPSULE,
-            fromto=[*(pa + part.pos), *(pb + part.pos)],
+            fromto=[*a, *b],
             size=[0.0016, 0, 0],
             rgba=list(OUTLINE_RGBA),
             contype=0,
@@ -175,14 +175,16 @@ def render_views(
     shown: Sequence[Shown],
     parts: Sequence[Part] = (),
     *,
+    moved: Sequence[Sequence[Part]] | None = None,
     views: Sequence[str] = ("palm", "side"),
     width: int = 320,
     height: int = 320,
 ) -> dict[str, list[npt.NDArray[np.uint8]]]:
     """view -> (height, width, 3) RGB images, one per posture frame of the hands in ``shown``.
 
-    ``parts`` are drawn in the scene frame (the first hand's palm frame for a single hand).
-    The views follow the first hand's palm directions.
+    ``parts`` are drawn in the scene frame (the first hand's palm frame for a single hand);
+    ``moved``, one list per posture frame (the same parts in order), poses them per picture (an
+    object where the closed hand holds it). The views follow the first hand's palm directions.
     """
     _ensure_gl()
     import mujoco
@@ -243,6 +245,10 @@ def render_views(
             for f in range(frames):
                 for s, adr in zip(shown, qadr, strict=True):
                     data.qpos[adr] = s.postures[f]
+                for k, part in enumerate(moved[f] if moved is not None else parts):
+                    mocap = model.body_mocapid[model.body(f"object{k}").id]
+                    data.mocap_pos[mocap] = part.pos
+                    data.mocap_quat[mocap] = part.quat
                 mujoco.mj_forward(model, data)
                 renderer.update_scene(data, camera, scene_option=option)
                 images.append(renderer.render().copy())
@@ -253,23 +259,32 @@ def render_views(
 # --------------------------------------------------------------------------- what a type shows
 
 
-def type_parts(kind: ManipulationType, hand_name: str, role: str | None = None) -> list[Part]:
-    """The objects a picture of ``kind`` on ``hand_name`` shows, in that hand's palm frame."""
+def type_parts(kind: ManipulationType, hand_name: str, role: str | None = None, library_vectors=None) -> list[Part]:
+    """The objects a picture of ``kind`` on ``hand_name`` shows, in that hand's palm frame: the first
+    hold test's bodies, else the design objects, else the function test's fixture."""
     from typetele.library.physics import part_in_hand
     from typetele.robots.hands import load_hand
 
     hand = load_hand(hand_name)
     chosen = kind.roles[role] if role else kind.role_for(hand.spec.side)
-    stored: list[Part] = [
-        Part(shape=o.shape, size=o.size, pos=o.pos, quat=o.quat) for o in chosen.objects if o.shape != "none"
-    ]
-    if chosen.holds:  # the first hold test's objects: what the type is tested on
-        stored = [p for b in chosen.holds[0].bodies for p in b.parts]
+    if chosen.holds:
+        return [part_in_hand(p, hand) for b in chosen.holds[0].bodies for p in b.parts]
+    stored = [Part(shape=o.shape, size=o.size, pos=o.pos, quat=o.quat) for o in chosen.objects if o.shape != "none"]
     if not stored and kind.function is not None:
         from typetele.library.function_test import function_fixture_parts
 
-        return function_fixture_parts(kind, hand_name)
+        return function_fixture_parts(kind, hand_name, library_vectors)
     return [part_in_hand(p, hand) for p in stored]
+
+
+def _closed_on(placements, bodies, stretch, contract) -> list[Part]:
+    """The parts of ``bodies`` where the hands hold them after the hold test's closing."""
+    from typetele.library.hold_test import close_on, settled_bodies
+    from typetele.library.physics import build_physics_scene
+
+    scene = build_physics_scene(placements, bodies)
+    close_on(scene, stretch, contract)
+    return [p for b in settled_bodies(scene, bodies) for p in b.parts]
 
 
 def pair_shown(kind: ManipulationType, family: str, library_vectors) -> tuple[list[Shown], list[Part]]:
@@ -290,15 +305,30 @@ def pair_shown(kind: ManipulationType, family: str, library_vectors) -> tuple[li
 def type_images(
     kind: ManipulationType, hand_name: str, library_vectors, role: str | None = None, *, size: int = 320
 ) -> dict[str, list[npt.NDArray[np.uint8]]]:
-    """view -> [stretch image, contract image] of ``kind`` on ``hand_name`` (a pair for bimanual types)."""
+    """view -> [stretch image, contract image] of ``kind`` on ``hand_name`` (a pair for bimanual types).
+
+    Test objects are drawn where they start (stretch) and where the closed hand holds them in
+    physics (contract).
+    """
+    from typetele.library.physics import HandPlacement, body_in_hand
     from typetele.robots.hands import load_hand
 
+    hand = load_hand(hand_name)
     if kind.pair is not None and role is None:
-        shown, parts = pair_shown(kind, load_hand(hand_name).spec.family, library_vectors)
-        return render_views(shown, parts, width=size, height=size)
+        shown, parts = pair_shown(kind, hand.spec.family, library_vectors)
+        placements = [HandPlacement(s.hand, s.pos, s.quat) for s in shown]
+        held = _closed_on(
+            placements, list(kind.pair.bodies), [s.postures[0] for s in shown], [s.postures[1] for s in shown]
+        )
+        return render_views(shown, parts, moved=[parts, held], width=size, height=size)
     v = library_vectors(kind.id, hand_name, role)
-    parts = type_parts(kind, hand_name, role)
-    return render_views([Shown(hand_name, (v.stretch, v.contract))], parts, width=size, height=size)
+    parts = type_parts(kind, hand_name, role, library_vectors)
+    chosen = kind.roles[role] if role else kind.role_for(hand.spec.side)
+    moved = None
+    if chosen.holds:
+        bodies = [body_in_hand(b, hand) for b in chosen.holds[0].bodies]
+        moved = [parts, _closed_on([HandPlacement(hand_name)], bodies, [v.stretch], [v.contract])]
+    return render_views([Shown(hand_name, (v.stretch, v.contract))], parts, moved=moved, width=size, height=size)
 
 
 # --------------------------------------------------------------------------- sheets

@@ -482,9 +482,10 @@ def _parse_body(reader: _Reader, value: Any, path: str) -> HoldBody:
     for i, part in enumerate(parts_raw):
         part_path = f"{path}.parts[{i}]"
         part = reader.mapping(part, part_path)
+        if part.get("shape") == "none":
+            valid = ", ".join(s for s in OBJECT_SHAPES if s != "none")
+            raise reader.fail(f"{part_path}.shape", f"a part needs a solid shape, not 'none'; valid: {valid}")
         shape, size = _parse_shape(reader, part, part_path)
-        if shape == "none":
-            raise reader.fail(f"{part_path}.shape", "a part needs a solid shape, not 'none'")
         pos, quat = _parse_pose(reader, part, part_path)
         parts.append(Part(shape=shape, size=size, pos=pos, quat=quat))  # type: ignore[arg-type]
     hinge = None
