@@ -209,11 +209,23 @@ def test_types(
     markdown: Path | None = typer.Option(
         None, "--markdown", callback=file_path, help="Also write the table as markdown to this file."
     ),
+    figures: Path | None = typer.Option(
+        None,
+        "--figures",
+        callback=folder_path,
+        help="Draw each type (once per hand family; left hands are mirror images) into this folder as "
+        "WebP, linked from the --markdown table.",
+    ),
+    figure_size: int = typer.Option(96, "--figure-size", min=32, max=512, help="Pixels per figure panel."),
     user_dir: list[Path] = USER_DIR,
 ) -> None:
     """Physics tests of types: hold tests (object displacement per gravity direction), the function test
     of a non-grasp type, the pair test of a bimanual one, and self-collision. Exit code 1 if any fails."""
-    from typetele.library.type_tests import TABLE_HEADER, markdown_table, run_type_tests, table_rows
+    import time
+
+    from typetele.library.type_tests import TABLE_HEADER, run_type_tests, table_rows
+
+    started = time.monotonic()
 
     library = _load(user_dir)
     kinds = [library.get(t) for t in type_ids] if type_ids else list(library)
@@ -229,9 +241,10 @@ def test_types(
 
         raise TypeteleError(f"no type of {', '.join(t.id for t in kinds)} has postures for {', '.join(hand)}")
     failed = sum(not r.ok for r in reports)
+    drawn = _draw_figures(reports, library, figures, figure_size, markdown) if figures is not None else None
     if markdown is not None:
         markdown.parent.mkdir(parents=True, exist_ok=True)
-        markdown.write_text(markdown_table(reports) + "\n", encoding="utf-8")
+        markdown.write_text(_type_tests_markdown(reports, drawn), encoding="utf-8")
     if json_output:
         print_json(
             {"hands": hand, "types": [r.as_dict() for r in reports], "passed": len(reports) - failed, "failed": failed}
@@ -252,8 +265,56 @@ def test_types(
             problems += [f"pair: {p}" for p in (report.pair.problems if report.pair else [])]
             for problem in problems:
                 print_error(f"{report.type_id} on {report.hand}: {problem}", label="fail")
+        typer.echo(f"{len(reports)} type and hand pairs tested in {time.monotonic() - started:.0f} s")
     if failed:
         raise typer.Exit(1)
+
+
+def _draw_figures(reports, library, folder: Path, size: int, markdown: Path | None) -> dict[tuple[str, str], str]:
+    """(type, hand) -> figure path (relative to the markdown file's folder when one is written)."""
+    import os
+
+    from typetele.library.type_tests import type_figure
+
+    folder.mkdir(parents=True, exist_ok=True)
+    drawn: dict[tuple[str, str], str] = {}
+    by_family: dict[tuple[str, str], str] = {}
+    for report in reports:
+        family = report.hand.rsplit("_", 1)[0]
+        if (report.type_id, family) not in by_family:
+            path = folder / f"{report.type_id}_{family}.webp"
+            type_figure(library.get(report.type_id), report.hand, library.vectors, size=size).save(
+                path, quality=60, method=6
+            )
+            by_family[report.type_id, family] = (
+                os.path.relpath(path, markdown.parent) if markdown is not None else str(path)
+            ).replace(os.sep, "/")
+        drawn[report.type_id, report.hand] = by_family[report.type_id, family]
+    return drawn
+
+
+def _type_tests_markdown(reports, figures: dict[tuple[str, str], str] | None) -> str:
+    from typetele.library.hold_test import MAX_DISPLACEMENT
+    from typetele.library.type_tests import SUMMARY_HEADER, markdown_table, summary_rows
+
+    hands = ", ".join(dict.fromkeys(r.hand for r in reports))
+    lines = [
+        "# Type tests",
+        "",
+        f"Written by `typetele library test --markdown` on {hands}. A hold test passes when each test object",
+        f"moves less than {MAX_DISPLACEMENT * 1000:.0f} mm in 1 s with gravity along each palm-frame direction",
+        "(columns in mm); non-grasp types have a function test, bimanual types a pair test. Figures: stretch |",
+        "contract from the palm side (top) and the side (bottom), one per hand family (left hands are mirror",
+        "images).",
+        "",
+        "| " + " | ".join(SUMMARY_HEADER) + " |",
+        "|" + "---|" * len(SUMMARY_HEADER),
+        *("| " + " | ".join(row) + " |" for row in summary_rows(reports)),
+        "",
+        markdown_table(reports, figures),
+        "",
+    ]
+    return "\n".join(lines)
 
 
 @app.command("design")

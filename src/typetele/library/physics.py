@@ -19,7 +19,7 @@ import mujoco
 import numpy as np
 import numpy.typing as npt
 
-from typetele.library.posture_scene import mirrored_object
+from typetele.library.posture_scene import object_for_hand
 from typetele.library.schema import HoldBody, Part
 from typetele.library.shapes import shape_geoms, shape_volume
 from typetele.robots.hands import HandModel, build_hand_spec, load_hand
@@ -29,6 +29,8 @@ from typetele.sim.hand_physics import tune_hand
 FloatArray = npt.NDArray[np.float64]
 IDENTITY_QUAT = (1.0, 0.0, 0.0, 0.0)
 OBJECT_FRICTION = (1.0, 0.005, 0.0001)  # sliding, torsional, rolling
+#: body that carries the palm of a hand whose model fuses its palm into the world
+FUSED_PALM = "fused_palm"
 WRIST_KP = 4000.0  # N/m of the slide joints carrying a movable hand
 WRIST_KV = 150.0  # N s/m
 WRIST_FORCE = 200.0  # N
@@ -174,8 +176,9 @@ class PhysicsScene:
 
 
 def part_in_hand(part: Part, hand: HandModel) -> Part:
-    """A part stored in the right palm frame, for ``hand`` (mirrored for a left hand)."""
-    return mirrored_object(part) if hand.spec.side == "left" else part  # type: ignore[return-value]
+    """A part stored in the right LEAP palm frame, for ``hand`` (mirrored for a left hand, mapped
+    onto another hand's palm frame as its design objects are)."""
+    return object_for_hand(part, hand)  # type: ignore[arg-type,return-value]
 
 
 def _rotate(vector: Sequence[float], quat: Sequence[float]) -> FloatArray:
@@ -197,13 +200,21 @@ def transformed(part: Part, pos: Sequence[float], quat: Sequence[float]) -> Part
 
 def body_in_hand(body: HoldBody, hand: HandModel) -> HoldBody:
     """A hold body stored in the right palm frame, in ``hand``'s palm frame (mirrored for a left
-    hand: positions reflected across the x-z plane, a hinge axis as the pseudo-vector it is)."""
-    if hand.spec.side != "left":
+    hand: positions reflected across the x-z plane, a hinge axis as the pseudo-vector it is; on
+    another hand than LEAP carried by :func:`typetele.library.transfer.palm_map`)."""
+    from typetele.library.transfer import palm_map
+
+    mapping = palm_map(hand.name)
+    if hand.spec.side != "left" and mapping is None:
         return body
     hinge = body.hinge
     if hinge is not None:
-        x, y, z = hinge.axis
-        hinge = dataclasses.replace(hinge, pos=(hinge.pos[0], -hinge.pos[1], hinge.pos[2]), axis=(-x, y, -z))
+        pos, axis = np.asarray(hinge.pos, dtype=float), np.asarray(hinge.axis, dtype=float)
+        if hand.spec.side == "left":
+            pos, axis = pos * (1.0, -1.0, 1.0), axis * (-1.0, 1.0, -1.0)
+        if mapping is not None:
+            pos, axis = mapping.point(pos), mapping.rotation @ axis
+        hinge = dataclasses.replace(hinge, pos=tuple(float(v) for v in pos), axis=tuple(float(v) for v in axis))
     return dataclasses.replace(body, parts=tuple(part_in_hand(p, hand) for p in body.parts), hinge=hinge)
 
 
@@ -320,7 +331,18 @@ def _place_hand(spec: mujoco.MjSpec, index: int, placement: HandPlacement) -> st
         frame = wrist.add_frame(quat=list(placement.quat))
     else:
         frame = spec.worldbody.add_frame(pos=list(placement.pos), quat=list(placement.quat))
-    frame.attach_body(child.worldbody.first_body(), prefix, "")
+    if hand.spec.palm_body == "world":
+        # a palm fused into its model's world (Inspire): the palm's geoms and every finger root go
+        # onto one body of their own, so that the hand moves and is labelled as one
+        root = frame.add_body(name=f"{prefix}{FUSED_PALM}")
+        excluded = [(e.bodyname1, e.bodyname2) for e in child.excludes]
+        spec.attach(child, prefix=prefix, frame=root.add_frame())
+        for first, second in excluded:  # what the model keeps from colliding with its world, the palm
+            if "world" in (first, second):
+                other = second if first == "world" else first
+                spec.add_exclude(bodyname1=f"{prefix}{FUSED_PALM}", bodyname2=f"{prefix}{other}")
+    else:
+        frame.attach_body(child.worldbody.first_body(), prefix, "")
     return prefix
 
 
@@ -353,7 +375,7 @@ def _resolve_hand(model: mujoco.MjModel, placement: HandPlacement, prefix: str) 
         dofs=np.array([model.jnt_dofadr[j] for j in joints]),
         actuators=np.array([by_joint[j] for j in joints]),
         labels=labels,
-        palm_body=model.body(prefix + hand.model.body(1).name).id,
+        palm_body=model.body(prefix + (FUSED_PALM if hand.spec.palm_body == "world" else hand.model.body(1).name)).id,
     )
     if placement.movable:
         wj = [model.joint(f"{prefix}wrist_{a}").id for a in "xyz"]

@@ -26,8 +26,13 @@ def mirrored_object(obj: RepresentativeObject) -> RepresentativeObject:
 
 
 def object_for_hand(obj: RepresentativeObject, hand: HandModel) -> RepresentativeObject:
-    """Objects are stored in the right hand's palm frame; left hands get the mirror image."""
-    return mirrored_object(obj) if hand.spec.side == "left" else obj
+    """Objects are stored in the right LEAP hand's palm frame; left hands get the mirror image,
+    other hands the LEAP palm frame's map onto theirs (:func:`typetele.library.transfer.palm_map`)."""
+    from typetele.library.transfer import palm_map
+
+    placed = mirrored_object(obj) if hand.spec.side == "left" else obj
+    mapping = palm_map(hand.name)
+    return placed if mapping is None else mapping.placed(placed)
 
 
 @dataclass(eq=False)

@@ -134,7 +134,7 @@ def _dress(spec) -> None:
 def _hand_into(spec, shown: Shown, index: int) -> str:
     import mujoco
 
-    from typetele.robots.hands import build_hand_spec
+    from typetele.robots.hands import build_hand_spec, load_hand
 
     child = build_hand_spec(shown.hand)
     for geom in child.geoms:
@@ -146,7 +146,10 @@ def _hand_into(spec, shown: Shown, index: int) -> str:
     child.option = spec.option  # no attach-conflict warnings: a picture needs no solver
     prefix = f"h{index}/"
     frame = spec.worldbody.add_frame(pos=list(shown.pos), quat=list(shown.quat))
-    frame.attach_body(child.worldbody.first_body(), prefix, "")
+    if load_hand(shown.hand).spec.palm_body == "world":  # palm fused into the model's world (Inspire)
+        spec.attach(child, prefix=prefix, frame=frame)
+    else:
+        frame.attach_body(child.worldbody.first_body(), prefix, "")
     return prefix
 
 

@@ -16,6 +16,7 @@ multiplier and offset.
 from __future__ import annotations
 
 import dataclasses
+import functools
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
@@ -167,11 +168,33 @@ class PalmMap:
         """(..., 3) m points mapped."""
         return self.scale * np.asarray(p) @ self.rotation.T + self.translation
 
+    def placed(self, obj):  # type: ignore[no-untyped-def]
+        """An object or part (``pos``, wxyz ``quat``) carried by the map; its size kept."""
+        rot = np.zeros(9)
+        mujoco.mju_quat2Mat(rot, np.asarray(obj.quat, dtype=float))
+        quat = np.zeros(4)
+        mujoco.mju_mat2Quat(quat, (self.rotation @ rot.reshape(3, 3)).reshape(9))
+        pos = self.point(np.asarray(obj.pos, dtype=float))
+        return dataclasses.replace(obj, pos=tuple(float(v) for v in pos), quat=tuple(quat.tolist()))
+
     @classmethod
     def between(cls, source: KnuckleFrame, target: KnuckleFrame) -> PalmMap:
         rotation = target.rotation @ source.rotation.T
         scale = target.finger_length / source.finger_length
         return cls(rotation, scale, target.origin - scale * rotation @ source.origin)
+
+
+@functools.cache
+def palm_map(hand_name: str) -> PalmMap | None:
+    """The map from the LEAP palm frame (same side) to ``hand_name``'s; ``None`` for a LEAP hand.
+
+    Design and test objects are stored for the LEAP hand; on another hand they sit where the
+    transfer puts its fingertip targets.
+    """
+    hand = load_hand(hand_name)
+    if hand.spec.family == SOURCE_FAMILY:
+        return None
+    return PalmMap.between(knuckle_frame(load_hand(f"{SOURCE_FAMILY}_{hand.spec.side}")), knuckle_frame(hand))
 
 
 # --------------------------------------------------------------------------- solving
@@ -260,7 +283,7 @@ class HandTransfer:
         self.target = load_hand(target)
         side: Side = self.target.spec.side
         self.source = load_hand(f"{SOURCE_FAMILY}_{side}")
-        self.palm_map = PalmMap.between(knuckle_frame(self.source), knuckle_frame(self.target))
+        self.palm_map = palm_map(target)
         self.ik = ReducedFingertipIK(self.target)
         self.open = open_posture(self.target)
         self._source_tips = ReducedFingertipIK(self.source).tips
@@ -296,15 +319,7 @@ class HandTransfer:
         """A design object (right-hand LEAP palm frame) placed in the target palm frame; size kept."""
         from typetele.library.posture_scene import object_for_hand
 
-        placed = object_for_hand(obj, self.source)
-        w, x, y, z = placed.quat
-        rot = np.zeros(9)
-        mujoco.mju_quat2Mat(rot, np.array([w, x, y, z], dtype=float))
-        quat = np.zeros(4)
-        mujoco.mju_mat2Quat(quat, (self.palm_map.rotation @ rot.reshape(3, 3)).reshape(9))
-        return dataclasses.replace(
-            placed, pos=tuple(float(v) for v in self.palm_map.point(np.array(placed.pos))), quat=tuple(quat.tolist())
-        )
+        return object_for_hand(obj, self.target)
 
 
 # --------------------------------------------------------------------------- whole types

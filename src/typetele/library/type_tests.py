@@ -98,13 +98,18 @@ def _hold_cell(result: HoldResult | None) -> list[str]:
 
 def table_rows(reports: Sequence[TypeTestReport]) -> list[list[str]]:
     """One row per hold test (or per type without one): type, hand, test, mm per direction, function,
-    self-collision, verdict."""
+    self-collision, the first other check's problem, verdict."""
     rows = []
     for report in reports:
         function = ""
         if report.function is not None:
             function = f"{report.function.test}: {'pass' if report.function.ok else 'FAIL'}"
         collision = "none" if not report.self_collision else "YES"
+        checks = (
+            "ok"
+            if not report.checks
+            else report.checks[0] + (f" (+{len(report.checks) - 1})" if len(report.checks) > 1 else "")
+        )
         tests: list[tuple[str, HoldResult | None]] = [(h.name, h) for h in report.holds]
         if report.pair is not None:
             tests.append(("pair", report.pair))
@@ -113,17 +118,81 @@ def table_rows(reports: Sequence[TypeTestReport]) -> list[list[str]]:
         for name, result in tests:
             ok = report.ok if result is None else (result.ok and not report.self_collision and not report.checks)
             rows.append(
-                [report.type_id, report.hand, name, *_hold_cell(result), function, collision, "pass" if ok else "FAIL"]
+                [
+                    report.type_id,
+                    report.hand,
+                    name,
+                    *_hold_cell(result),
+                    function,
+                    collision,
+                    checks,
+                    "pass" if ok else "FAIL",
+                ]
             )
     return rows
 
 
-TABLE_HEADER = ["type", "hand", "hold test", *(f"{d} mm" for d in DIRECTIONS), "function", "self-collision", "result"]
+TABLE_HEADER = [
+    "type",
+    "hand",
+    "hold test",
+    *(f"{d} mm" for d in DIRECTIONS),
+    "function",
+    "self-collision",
+    "other checks",
+    "result",
+]
 
 
-def markdown_table(reports: Sequence[TypeTestReport]) -> str:
-    """The reports as a markdown table (hold displacement per gravity direction in mm)."""
-    lines = ["| " + " | ".join(TABLE_HEADER) + " |", "|" + "---|" * len(TABLE_HEADER)]
+def markdown_table(reports: Sequence[TypeTestReport], figures: dict[tuple[str, str], str] | None = None) -> str:
+    """The reports as a markdown table (hold displacement per gravity direction in mm).
+
+    ``figures`` maps (type id, hand) to an image path written into a last column, on the first
+    row of each type and hand.
+    """
+    header = [*TABLE_HEADER, "figure"] if figures is not None else TABLE_HEADER
+    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    last = None
     for row in table_rows(reports):
+        if figures is not None:
+            key = (row[0], row[1])
+            path = figures.get(key) if key != last else None
+            row = [*row, f"![{row[0]} on {row[1]}]({path})" if path else ""]
+            last = key
         lines.append("| " + " | ".join(row) + " |")
     return "\n".join(lines)
+
+
+def summary_rows(reports: Sequence[TypeTestReport]) -> list[list[str]]:
+    """Per hand: types tested, and how many pass their hold tests, function test, self-collision, all."""
+    rows = []
+    for hand in dict.fromkeys(r.hand for r in reports):
+        mine = [r for r in reports if r.hand == hand]
+        holding = [r for r in mine if r.holds or r.pair is not None]
+        functional = [r for r in mine if r.function is not None]
+        rows.append(
+            [
+                hand,
+                str(len(mine)),
+                f"{sum(all(h.ok for h in r.holds) and (r.pair is None or r.pair.ok) for r in holding)}/{len(holding)}",
+                f"{sum(r.function.ok for r in functional)}/{len(functional)}",
+                f"{sum(not r.self_collision for r in mine)}/{len(mine)}",
+                f"{sum(r.ok for r in mine)}/{len(mine)}",
+            ]
+        )
+    return rows
+
+
+SUMMARY_HEADER = ["hand", "types", "hold tests pass", "function test passes", "free of self-collision", "all pass"]
+
+
+def type_figure(kind: ManipulationType, hand_name: str, vectors, *, size: int = 96):
+    """PIL image of ``kind`` on ``hand_name``, unlabelled: columns stretch | contract, rows palm side | side
+    (``size`` px per panel; a bimanual type as its pair)."""
+    import numpy as np
+    from PIL import Image
+
+    from typetele.library.render import type_images
+
+    views = type_images(kind, hand_name, vectors, size=size)
+    return Image.fromarray(np.concatenate([np.concatenate(views[v], axis=1) for v in views], axis=0))
