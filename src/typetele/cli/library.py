@@ -217,31 +217,33 @@ def test_types(
         "WebP, linked from the --markdown table.",
     ),
     figure_size: int = typer.Option(96, "--figure-size", min=32, max=512, help="Pixels per figure panel."),
+    jobs: int = typer.Option(1, "--jobs", min=1, max=64, help="Worker processes."),
     user_dir: list[Path] = USER_DIR,
 ) -> None:
     """Physics tests of types: hold tests (object displacement per gravity direction), the function test
     of a non-grasp type, the pair test of a bimanual one, and self-collision. Exit code 1 if any fails."""
     import time
 
-    from typetele.library.type_tests import TABLE_HEADER, run_type_tests, table_rows
+    from typetele.library.type_tests import TABLE_HEADER, run_many, table_rows
 
     started = time.monotonic()
 
     library = _load(user_dir)
     kinds = [library.get(t) for t in type_ids] if type_ids else list(library)
-    reports = []
+    work = []
     for kind in kinds:
         for i, hand_name in enumerate(hand):
             if hand_name not in kind.hands:
                 continue
             family_done = any(h.rsplit("_", 1)[0] == hand_name.rsplit("_", 1)[0] for h in hand[:i])
-            reports.append(run_type_tests(kind, hand_name, library.vectors, pair=not family_done))
+            work.append((kind.id, hand_name, not family_done))
+    reports = run_many(work, library, jobs)
     if not reports:
         from typetele.errors import TypeteleError
 
         raise TypeteleError(f"no type of {', '.join(t.id for t in kinds)} has postures for {', '.join(hand)}")
     failed = sum(not r.ok for r in reports)
-    drawn = _draw_figures(reports, library, figures, figure_size, markdown) if figures is not None else None
+    drawn = _draw_figures(reports, library, figures, figure_size, markdown, jobs) if figures is not None else None
     if markdown is not None:
         markdown.parent.mkdir(parents=True, exist_ok=True)
         markdown.write_text(_type_tests_markdown(reports, drawn), encoding="utf-8")
@@ -270,27 +272,25 @@ def test_types(
         raise typer.Exit(1)
 
 
-def _draw_figures(reports, library, folder: Path, size: int, markdown: Path | None) -> dict[tuple[str, str], str]:
+def _draw_figures(
+    reports, library, folder: Path, size: int, markdown: Path | None, jobs: int
+) -> dict[tuple[str, str], str]:
     """(type, hand) -> figure path (relative to the markdown file's folder when one is written)."""
     import os
 
-    from typetele.library.type_tests import type_figure
+    from typetele.library.type_tests import draw_many
 
     folder.mkdir(parents=True, exist_ok=True)
-    drawn: dict[tuple[str, str], str] = {}
-    by_family: dict[tuple[str, str], str] = {}
+    first: dict[tuple[str, str], str] = {}  # (type, family) -> the first hand of the family tested
     for report in reports:
-        family = report.hand.rsplit("_", 1)[0]
-        if (report.type_id, family) not in by_family:
-            path = folder / f"{report.type_id}_{family}.webp"
-            type_figure(library.get(report.type_id), report.hand, library.vectors, size=size).save(
-                path, quality=60, method=6
-            )
-            by_family[report.type_id, family] = (
-                os.path.relpath(path, markdown.parent) if markdown is not None else str(path)
-            ).replace(os.sep, "/")
-        drawn[report.type_id, report.hand] = by_family[report.type_id, family]
-    return drawn
+        first.setdefault((report.type_id, report.hand.rsplit("_", 1)[0]), report.hand)
+    work = [(t, h, str(folder / f"{t}_{family}.webp"), size) for (t, family), h in first.items()]
+    paths = dict(zip(first, draw_many(work, library, jobs), strict=True))
+    shown = {
+        key: (os.path.relpath(path, markdown.parent) if markdown is not None else path).replace(os.sep, "/")
+        for key, path in paths.items()
+    }
+    return {(r.type_id, r.hand): shown[r.type_id, r.hand.rsplit("_", 1)[0]] for r in reports}
 
 
 def _type_tests_markdown(reports, figures: dict[tuple[str, str], str] | None) -> str:

@@ -178,11 +178,13 @@ def pair_test(kind: ManipulationType, family: str, vectors) -> HoldResult:
     together, then gravity along the six pair-frame axes. Each role must touch a shared body."""
     if kind.pair is None:
         raise ValueError(f"{kind.id} has no pair test")
+    from typetele.library.transfer import palm_pose_on
+
     hands = pair_hands(family)
     placements, stretch, contract = [], [], []
     for side in ("left", "right"):
-        pose = kind.pair.palms[side]
-        placements.append(HandPlacement(hands[side], pos=pose.pos, quat=pose.quat))
+        pos, quat = palm_pose_on(hands[side], kind.pair.palms[side].pos, kind.pair.palms[side].quat)
+        placements.append(HandPlacement(hands[side], pos=pos, quat=quat))  # type: ignore[arg-type]
         v = vectors(kind.id, hands[side], kind.hand_roles[side])
         stretch.append(v.stretch)
         contract.append(v.contract)

@@ -293,14 +293,15 @@ def _closed_on(placements, bodies, stretch, contract) -> list[Part]:
 def pair_shown(kind: ManipulationType, family: str, library_vectors) -> tuple[list[Shown], list[Part]]:
     """Both hands of a bimanual type at their pair poses (stretch, contract) and the shared parts."""
     from typetele.library.hold_test import pair_hands
+    from typetele.library.transfer import palm_pose_on
 
     assert kind.pair is not None
     hands = pair_hands(family)
     shown = []
     for side in ("right", "left"):
         v = library_vectors(kind.id, hands[side], kind.hand_roles[side])
-        pose = kind.pair.palms[side]
-        shown.append(Shown(hands[side], (v.stretch, v.contract), pose.pos, pose.quat))
+        pos, quat = palm_pose_on(hands[side], kind.pair.palms[side].pos, kind.pair.palms[side].quat)
+        shown.append(Shown(hands[side], (v.stretch, v.contract), pos, quat))  # type: ignore[arg-type]
     parts = [p for b in kind.pair.bodies for p in b.parts]
     return shown, parts
 

@@ -184,6 +184,25 @@ class PalmMap:
         return cls(rotation, scale, target.origin - scale * rotation @ source.origin)
 
 
+def palm_pose_on(
+    hand_name: str, pos: Sequence[float], quat: Sequence[float]
+) -> tuple[tuple[float, ...], tuple[float, ...]]:
+    """Scene pose (pos m, wxyz quat) of ``hand_name``'s palm that puts its knuckle frame where the
+    same side's LEAP knuckle frame is when the LEAP palm is at ``pos``, ``quat`` (a LEAP hand: as given)."""
+    mapping = palm_map(hand_name)
+    if mapping is None:
+        return tuple(pos), tuple(quat)
+    rot = np.zeros(9)
+    mujoco.mju_quat2Mat(rot, np.asarray(quat, dtype=float))
+    scene_r_palm = rot.reshape(3, 3) @ mapping.rotation.T
+    hand = load_hand(hand_name)
+    source = knuckle_frame(load_hand(f"{SOURCE_FAMILY}_{hand.spec.side}"))
+    offset = knuckle_frame(hand).origin - mapping.rotation @ source.origin  # rigid: knuckle origin to origin
+    out = np.zeros(4)
+    mujoco.mju_mat2Quat(out, scene_r_palm.reshape(9))
+    return tuple(float(v) for v in np.asarray(pos) - scene_r_palm @ offset), tuple(float(v) for v in out)
+
+
 @functools.cache
 def palm_map(hand_name: str) -> PalmMap | None:
     """The map from the LEAP palm frame (same side) to ``hand_name``'s; ``None`` for a LEAP hand.

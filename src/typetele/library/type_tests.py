@@ -87,6 +87,51 @@ def run_type_tests(kind: ManipulationType, hand_name: str, vectors, *, pair: boo
     return report
 
 
+#: what worker processes of :func:`run_many` read (set before the pool forks)
+_SHARED: dict[str, object] = {}
+
+
+def _run_one(job: tuple[str, str, bool]) -> TypeTestReport:
+    library = _SHARED["library"]
+    return run_type_tests(library.get(job[0]), job[1], library.vectors, pair=job[2])  # type: ignore[attr-defined]
+
+
+def _draw_one(job: tuple[str, str, str, int]) -> str:
+    library = _SHARED["library"]
+    type_id, hand_name, path, size = job
+    figure = type_figure(library.get(type_id), hand_name, library.vectors, size=size)  # type: ignore[attr-defined]
+    figure.save(path, quality=60, method=6)
+    return path
+
+
+def _mapped(function, jobs: list, library, processes: int) -> list:
+    if processes <= 1 or len(jobs) <= 1:
+        _SHARED["library"] = library
+        try:
+            return [function(job) for job in jobs]
+        finally:
+            _SHARED.clear()
+    import multiprocessing
+
+    _SHARED["library"] = library
+    try:
+        with multiprocessing.get_context("fork").Pool(min(processes, len(jobs))) as pool:
+            return pool.map(function, jobs, chunksize=1)
+    finally:
+        _SHARED.clear()
+
+
+def run_many(jobs: Sequence[tuple[str, str, bool]], library, processes: int = 1) -> list[TypeTestReport]:
+    """:func:`run_type_tests` of each (type id, hand, pair) of ``library`` (a ``TypeLibrary``), in
+    order, on ``processes`` worker processes."""
+    return _mapped(_run_one, list(jobs), library, processes)
+
+
+def draw_many(jobs: Sequence[tuple[str, str, str, int]], library, processes: int = 1) -> list[str]:
+    """:func:`type_figure` of each (type id, hand, WebP path, panel px), saved; the paths, in order."""
+    return _mapped(_draw_one, list(jobs), library, processes)
+
+
 # --------------------------------------------------------------------------- tables
 
 
