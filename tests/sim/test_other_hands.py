@@ -79,11 +79,9 @@ def test_demo_config_refuses_an_unknown_hand_family() -> None:
     assert mujoco.mjVERSION_HEADER > 0
 
 
-@pytest.mark.xfail(reason="open gap (issue 15): the Allegro postures were transferred from the LEAP design before "
-                   "the hold-test redesign of the LEAP postures; since that redesign the Allegro pick-and-place "
-                   "fails until `library transfer --to all` is rerun and checked", strict=False)
 def test_allegro_picks_the_ball_and_places_it_in_the_basket() -> None:
-    """The pick-and-place task's scripted solution, in physics, with Allegro hands on its transferred postures."""
+    """The pick-and-place task's scripted solution, in physics, with Allegro hands on its transferred postures
+    (its thumb comes in more open than LEAP's, see ``pick_place.APPROACH_THUMB``)."""
     from typetele.sim.scripted import ScriptedRunner
     from typetele.sim.tasks import make_task
 

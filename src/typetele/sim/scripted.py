@@ -69,6 +69,7 @@ class ScriptedRunner:
 
     def __init__(self, task: Task, *, postures: PostureSource | None = None, hand: str = "leap") -> None:
         self.task = task
+        task.hand_family = hand
         self.world = World.create(extras=task.build, tick=task.tick, hand=hand)
         self.postures = postures or PostureSource(hand=hand)
         self.estop = EmergencyStop()

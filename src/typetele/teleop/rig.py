@@ -75,6 +75,8 @@ class SimRig:
 
         self.task = task
         self.hand = hand
+        if task is not None and hasattr(task, "hand_family"):
+            task.hand_family = hand  # its scripted solution may depend on the hand
         self.world = World.create(extras=getattr(task, "build", None), tick=getattr(task, "tick", None), hand=hand)
         self._camera = None
         if camera:

@@ -74,6 +74,8 @@ class Task(ABC):
 
     def __init__(self) -> None:
         self.layout: dict[str, FloatArray] = {}
+        #: the robot hand family the solution is played with (set by whoever builds the world)
+        self.hand_family = "leap"
 
     @abstractmethod
     def build(self, spec: mujoco.MjSpec) -> None:

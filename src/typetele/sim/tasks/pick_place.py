@@ -25,6 +25,9 @@ BASKET = np.array([0.46, 0.02, TABLE_Z])
 BASKET_INNER = np.array([0.11, 0.11, 0.06])
 #: where the ball sits relative to power_sphere_grasp's 3.4 cm design sphere, palm frame, m
 BALL_SHIFT = np.array([0.005, 0.0, 0.0])
+#: thumb closure on the way down, per hand family: mostly closed so that it clears the table; an
+#: Allegro thumb closed that far lands on top of the ball, so it comes in more open
+APPROACH_THUMB = {"leap": 0.9, "allegro": 0.6}
 
 
 class PickPlace(Task):
@@ -56,7 +59,8 @@ class PickPlace(Task):
         # palm down over the ball, which is about the design sphere's size; the thumb comes in
         # mostly closed so it clears the table
         t = "power_sphere_grasp"
+        thumb = APPROACH_THUMB.get(self.hand_family, APPROACH_THUMB["leap"])
         phases = grasp_and_place("right", Pose(self.layout["ball"], [1, 0, 0, 0]), t, shift=BALL_SHIFT,
-                                 approach=HandGoal(t, 0.3, {"thumb": 0.9}), place=BASKET + np.array([0, 0, 0.09]))
+                                 approach=HandGoal(t, 0.3, {"thumb": thumb}), place=BASKET + np.array([0, 0, 0.09]))
         released = next(ph.wrist["right"] for ph in reversed(phases) if "right" in ph.wrist)
         return [*phases, Phase("hand up out of the basket", 1.0, {"right": moved(released, [0, 0, 0.12])})]
