@@ -1,10 +1,12 @@
 """The types do what their names say, in MuJoCo physics, on a hand given as a parameter.
 
-Hold tests: each grasp type's contract posture, under the simulator's PD control, holds each
-of its test objects while gravity points along each of the six palm-frame axes (less than
-2 cm of travel in 1 s). Function tests: the non-grasp types press, poke, pull, sweep and carry.
-Pair tests: both hands of a bimanual type on their shared object. Everything runs on the real
-MuJoCo models; the cases are parametrised by hand model, so another hand is one more entry.
+Hold tests: a grasp type's contract posture, under the simulator's PD control, holds each of its
+test objects while gravity points along each of the six palm-frame axes (less than 2 cm of travel
+in 1 s). Function tests: the non-grasp types press, poke, pull, sweep and carry. Pair tests: both
+hands of a bimanual type on their shared object. Everything runs on the real MuJoCo models.
+
+The suite runs a representative few (a grasp per category on LEAP, the mirror hand, other hands);
+every type on every hand is the command ``typetele library test`` (its table: docs/type_tests.md).
 """
 
 from __future__ import annotations
@@ -17,21 +19,21 @@ import pytest
 from typetele.library import TypeLibrary
 from typetele.library.function_test import function_test
 from typetele.library.hold_test import DIRECTIONS, MAX_DISPLACEMENT, hold_test, pair_test
-from typetele.library.taxonomy import is_bimanual
 
 LIBRARY = TypeLibrary.load([])
-HANDS = ("leap_right", "leap_left")
 GRASPS = [t.id for t in LIBRARY if t.category in ("general_grasp", "robot_exclusive_grasp")]
-NON_GRASPS = [t.id for t in LIBRARY if t.category == "non_grasp"]
-BIMANUAL = [t.id for t in LIBRARY if is_bimanual(t.category)]
+#: (type, role, hand): a general grasp with two objects (bead, ball), a robot-exclusive one on the
+#: mirror hand (a hinged pair), a load-bearing wrap, and grasps on other hands than LEAP
 HOLD_CASES = [
-    (t.id, role, hand)
-    for t in LIBRARY
-    for role, r in t.roles.items()
-    if r.holds
-    for hand in HANDS
-    if hand in r.postures
+    ("tip_pinch", "hand", "leap_right"),
+    ("scissors_grasp", "hand", "leap_left"),
+    ("three_finger_load_bearing_wrap", "hand", "leap_right"),
+    ("power_sphere_grasp", "hand", "allegro_right"),
 ]
+#: (type, hand): a palm function and a hook function, on either LEAP hand
+FUNCTION_CASES = [("flat_palm_press", "leap_right"), ("hook_pull", "leap_left")]
+#: one symmetric and one asymmetric bimanual type
+PAIR_CASES = ["bimanual_squeeze", "handover"]
 
 
 @pytest.mark.parametrize(("type_id", "role", "hand"), HOLD_CASES)
@@ -136,7 +138,7 @@ def test_wide_span_presses_on_opposite_edges_of_the_plate() -> None:
 # --------------------------------------------------------------------------- function and pair tests
 
 
-@pytest.mark.parametrize(("type_id", "hand"), [(t, h) for t in NON_GRASPS for h in HANDS])
+@pytest.mark.parametrize(("type_id", "hand"), FUNCTION_CASES)
 def test_non_grasp_type_does_its_job(type_id: str, hand: str) -> None:
     kind = LIBRARY.get(type_id)
     v = LIBRARY.vectors(type_id, hand)
@@ -160,7 +162,7 @@ def test_function_tests_fail_the_wrong_posture() -> None:
     assert not result.ok and result.measures["opened_m"] < 0.02
 
 
-@pytest.mark.parametrize("type_id", BIMANUAL)
+@pytest.mark.parametrize("type_id", PAIR_CASES)
 def test_bimanual_pair_holds_its_shared_object(type_id: str) -> None:
     kind = LIBRARY.get(type_id)
     assert kind.pair is not None and set(kind.pair.palms) == {"left", "right"}
@@ -192,3 +194,46 @@ def test_every_type_says_what_the_operator_does() -> None:
     for kind in LIBRARY:
         assert set(kind.operator) == {"open", "close"}, kind.id
         assert kind.operator["open"] != kind.operator["close"]
+
+
+# --------------------------------------------------------------------------- other hands
+
+
+def test_test_objects_sit_where_the_transfer_puts_its_targets_on_another_hand() -> None:
+    """Objects are stored for LEAP; on another hand they are carried by the same palm map as the
+    fingertip targets (the hand's own palm frame differs from LEAP's)."""
+    from typetele.library.physics import body_in_hand
+    from typetele.library.transfer import HandTransfer, palm_map
+    from typetele.robots import load_hand
+
+    ball = LIBRARY.get("power_sphere_grasp").roles["hand"].holds[0].bodies[0]
+    design = LIBRARY.get("power_sphere_grasp").roles["hand"].objects[0]
+    for hand_name in ("shadow_right", "inspire_left"):
+        placed = body_in_hand(ball, load_hand(hand_name)).parts[0]
+        assert np.allclose(placed.pos, HandTransfer(hand_name).object(design).pos, atol=0.01)
+        assert np.linalg.norm(np.subtract(placed.pos, ball.parts[0].pos)) > 0.05  # not LEAP's place
+    assert palm_map("leap_right") is None
+    assert body_in_hand(ball, load_hand("leap_right")) is ball
+
+
+def test_a_hand_with_its_palm_fused_into_the_world_builds_as_one_hand() -> None:
+    """The Inspire model's palm is its world body: in a scene the palm's geoms ride on a body of
+    their own, labelled palm, and the open hand does not collide with itself."""
+    import mujoco
+
+    from typetele.library.hold_test import hold_scene
+    from typetele.library.physics import PALM
+
+    hold = LIBRARY.get("power_sphere_grasp").roles["hand"].holds[0]
+    scene = hold_scene("inspire_right", hold)
+    hand = scene.hands[0]
+    assert hand.labels[hand.palm_body] == PALM and hand.palm_body != 0
+    assert np.any(scene.model.geom_bodyid == hand.palm_body)  # the palm's geoms came along
+    assert {"thumb", "index", "little"} <= set(hand.labels.values())
+    mujoco.mj_forward(scene.model, scene.data)
+    own = [
+        c
+        for c in scene.data.contact[: scene.data.ncon]
+        if scene.model.geom_bodyid[c.geom1] in hand.labels and scene.model.geom_bodyid[c.geom2] in hand.labels
+    ]
+    assert own == []
