@@ -140,13 +140,17 @@ def _hand_into(spec, shown: Shown, index: int) -> str:
     for geom in child.geoms:
         if (geom.contype or geom.conaffinity) and geom.type != mujoco.mjtGeom.mjGEOM_MESH:
             geom.group = 3  # collision boxes hidden: the visual meshes (and mesh pads) show the hand
+    fused = load_hand(shown.hand).spec.palm_body == "world"  # palm fused into the model's world (Inspire)
+    if fused:
+        for geom in child.worldbody.geoms:  # that palm has no mesh: its boxes are all there is to draw
+            geom.group = 0
     for material in child.materials:
         if material.name == "black":
             material.rgba = [0.28, 0.30, 0.34, 1]
     child.option = spec.option  # no attach-conflict warnings: a picture needs no solver
     prefix = f"h{index}/"
     frame = spec.worldbody.add_frame(pos=list(shown.pos), quat=list(shown.quat))
-    if load_hand(shown.hand).spec.palm_body == "world":  # palm fused into the model's world (Inspire)
+    if fused:
         spec.attach(child, prefix=prefix, frame=frame)
     else:
         frame.attach_body(child.worldbody.first_body(), prefix, "")
