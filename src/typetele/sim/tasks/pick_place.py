@@ -27,7 +27,7 @@ BASKET_INNER = np.array([0.11, 0.11, 0.06])
 BALL_SHIFT = np.array([0.005, 0.0, 0.0])
 #: thumb closure on the way down, per hand family: mostly closed so that it clears the table; an
 #: Allegro thumb closed that far lands on top of the ball, so it comes in more open
-APPROACH_THUMB = {"leap": 0.9, "allegro": 0.6}
+APPROACH_THUMB = {"leap": 0.9, "allegro": 0.7}
 
 
 class PickPlace(Task):
