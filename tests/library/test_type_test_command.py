@@ -50,7 +50,7 @@ def test_json_reports_each_hold_per_gravity_direction(tip_pinch_run) -> None:
 def test_markdown_has_a_summary_per_hand_and_a_row_per_hold_with_its_figure(tip_pinch_run) -> None:
     _, markdown, _ = tip_pinch_run
     text = markdown.read_text(encoding="utf-8")
-    assert "| hand | types | hold tests pass |" in text
+    assert "| hand | types | hold and pair tests pass |" in text
     assert "| leap_right | 1 | 1/1 | 0/0 | 1/1 | 1/1 |" in text
     rows = [line for line in text.splitlines() if line.startswith("| tip_pinch |")]
     assert [row.split(" | ")[1:3] for row in rows] == [

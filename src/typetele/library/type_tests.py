@@ -228,7 +228,14 @@ def summary_rows(reports: Sequence[TypeTestReport]) -> list[list[str]]:
     return rows
 
 
-SUMMARY_HEADER = ["hand", "types", "hold tests pass", "function test passes", "free of self-collision", "all pass"]
+SUMMARY_HEADER = [
+    "hand",
+    "types",
+    "hold and pair tests pass",
+    "function test passes",
+    "free of self-collision",
+    "all pass",
+]
 
 
 def type_figure(kind: ManipulationType, hand_name: str, vectors, *, size: int = 96):
