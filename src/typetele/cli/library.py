@@ -1,4 +1,4 @@
-"""``typetele library ...``: list, show, validate, render and gallery of the type library."""
+"""``typetele library ...``: list, show, validate, render, gallery and physics tests of the type library."""
 
 from __future__ import annotations
 
@@ -142,9 +142,7 @@ def validate(
     if not report.valid:
         print_error(f"no type files (*.json) in {', '.join(str(p) for p in paths)}")
         raise typer.Exit(code=2)
-    console.print(
-        f"[green]ok[/]: {len(report.valid)} types valid on {', '.join(report.hands)}", highlight=False
-    )
+    console.print(f"[green]ok[/]: {len(report.valid)} types valid on {', '.join(report.hands)}", highlight=False)
 
 
 @app.command("render")
@@ -172,9 +170,12 @@ def gallery(
     hand: str = typer.Option("leap_right", "--hand", callback=known_hand, help="Hand model."),
     out: Path = typer.Option(..., "--out", callback=file_path, help="PNG file to write."),
     columns: int = typer.Option(5, min=1, max=100, help="Types per row."),
+    type_ids: list[str] = typer.Option(None, "--type", help="Only these types (repeatable; default: all)."),
+    tile: int = typer.Option(220, min=64, max=1024, help="Pixels per picture (each type has four)."),
     user_dir: list[Path] = USER_DIR,
 ) -> None:
-    """One labelled contact sheet of every type (stretch | contract) for one hand."""
+    """One labelled sheet of every type for one hand: stretch | contract, from the palm side and the
+    side, with the objects they hold (bimanual types as pairs)."""
     from rich.progress import track
 
     from typetele.library.render import contact_sheet
@@ -182,16 +183,138 @@ def gallery(
     library = _load(user_dir)
     from typetele.library.taxonomy import CATEGORIES
 
-    kinds = sorted((t for t in library if hand in t.hands), key=lambda t: CATEGORIES.index(t.category))
+    chosen = [library.get(t) for t in type_ids] if type_ids else list(library)
+    kinds = sorted((t for t in chosen if hand in t.hands), key=lambda t: CATEGORIES.index(t.category))
     if not kinds:
         from typetele.errors import TypeteleError
 
         with_postures = sorted({h for t in library for h in t.hands})
         raise TypeteleError(f"no type has postures for hand {hand!r}; valid: {', '.join(with_postures)}")
-    sheet = contact_sheet(kinds, hand, library.vectors, columns=columns, progress=lambda it: track(it, "rendering"))
+    sheet = contact_sheet(
+        kinds, hand, library.vectors, columns=columns, tile=tile, progress=lambda it: track(it, "rendering")
+    )
     out.parent.mkdir(parents=True, exist_ok=True)
     sheet.save(out)
     typer.echo(f"wrote {out} ({len(kinds)} types)")
+
+
+@app.command("test")
+@wrap_errors
+def test_types(
+    type_ids: list[str] = typer.Argument(None, help="Type ids (default: every type)."),
+    hand: list[str] = typer.Option(
+        ["leap_right"], "--hand", callback=lambda v: [known_hand(h) for h in v], help="Hand model (repeatable)."
+    ),
+    json_output: bool = typer.Option(False, "--json", help="Print one JSON report instead of a table."),
+    markdown: Path | None = typer.Option(
+        None, "--markdown", callback=file_path, help="Also write the table as markdown to this file."
+    ),
+    figures: Path | None = typer.Option(
+        None,
+        "--figures",
+        callback=folder_path,
+        help="Draw each type (once per hand family; left hands are mirror images) into this folder as "
+        "WebP, linked from the --markdown table.",
+    ),
+    figure_size: int = typer.Option(96, "--figure-size", min=32, max=512, help="Pixels per figure panel."),
+    jobs: int = typer.Option(1, "--jobs", min=1, max=64, help="Worker processes."),
+    user_dir: list[Path] = USER_DIR,
+) -> None:
+    """Physics tests of types: hold tests (object displacement per gravity direction), the function test
+    of a non-grasp type, the pair test of a bimanual one, and self-collision. Exit code 1 if any fails."""
+    import time
+
+    from typetele.library.type_tests import TABLE_HEADER, run_many, table_rows
+
+    started = time.monotonic()
+
+    library = _load(user_dir)
+    kinds = [library.get(t) for t in type_ids] if type_ids else list(library)
+    work = []
+    for kind in kinds:
+        for i, hand_name in enumerate(hand):
+            if hand_name not in kind.hands:
+                continue
+            family_done = any(h.rsplit("_", 1)[0] == hand_name.rsplit("_", 1)[0] for h in hand[:i])
+            work.append((kind.id, hand_name, not family_done))
+    reports = run_many(work, library, jobs)
+    if not reports:
+        from typetele.errors import TypeteleError
+
+        raise TypeteleError(f"no type of {', '.join(t.id for t in kinds)} has postures for {', '.join(hand)}")
+    failed = sum(not r.ok for r in reports)
+    drawn = _draw_figures(reports, library, figures, figure_size, markdown, jobs) if figures is not None else None
+    if markdown is not None:
+        markdown.parent.mkdir(parents=True, exist_ok=True)
+        markdown.write_text(_type_tests_markdown(reports, drawn), encoding="utf-8")
+    if json_output:
+        print_json(
+            {"hands": hand, "types": [r.as_dict() for r in reports], "passed": len(reports) - failed, "failed": failed}
+        )
+    else:
+        from rich.table import Table
+
+        table = Table(title=f"type tests on {', '.join(hand)}: {len(reports) - failed} of {len(reports)} pass")
+        for column in TABLE_HEADER:
+            table.add_column(column, justify="right" if column.endswith("mm") else "left")
+        for row in table_rows(reports):
+            table.add_row(*row)
+        console.print(table)
+        for report in reports:
+            problems = report.self_collision + report.checks
+            problems += [f"hold {h.name}: {p}" for h in report.holds for p in h.problems]
+            problems += [f"function: {p}" for p in (report.function.problems if report.function else [])]
+            problems += [f"pair: {p}" for p in (report.pair.problems if report.pair else [])]
+            for problem in problems:
+                print_error(f"{report.type_id} on {report.hand}: {problem}", label="fail")
+        typer.echo(f"{len(reports)} type and hand pairs tested in {time.monotonic() - started:.0f} s")
+    if failed:
+        raise typer.Exit(1)
+
+
+def _draw_figures(
+    reports, library, folder: Path, size: int, markdown: Path | None, jobs: int
+) -> dict[tuple[str, str], str]:
+    """(type, hand) -> figure path (relative to the markdown file's folder when one is written)."""
+    import os
+
+    from typetele.library.type_tests import draw_many
+
+    folder.mkdir(parents=True, exist_ok=True)
+    first: dict[tuple[str, str], str] = {}  # (type, family) -> the first hand of the family tested
+    for report in reports:
+        first.setdefault((report.type_id, report.hand.rsplit("_", 1)[0]), report.hand)
+    work = [(t, h, str(folder / f"{t}_{family}.webp"), size) for (t, family), h in first.items()]
+    paths = dict(zip(first, draw_many(work, library, jobs), strict=True))
+    shown = {
+        key: (os.path.relpath(path, markdown.parent) if markdown is not None else path).replace(os.sep, "/")
+        for key, path in paths.items()
+    }
+    return {(r.type_id, r.hand): shown[r.type_id, r.hand.rsplit("_", 1)[0]] for r in reports}
+
+
+def _type_tests_markdown(reports, figures: dict[tuple[str, str], str] | None) -> str:
+    from typetele.library.hold_test import MAX_DISPLACEMENT
+    from typetele.library.type_tests import SUMMARY_HEADER, markdown_table, summary_rows
+
+    hands = ", ".join(dict.fromkeys(r.hand for r in reports))
+    lines = [
+        "# Type tests",
+        "",
+        f"Written by `typetele library test --markdown` on {hands}. A hold test passes when each test object",
+        f"moves less than {MAX_DISPLACEMENT * 1000:.0f} mm in 1 s with gravity along each palm-frame direction",
+        "(columns in mm); non-grasp types have a function test, bimanual types a pair test. Figures: stretch |",
+        "contract from the palm side (top) and the side (bottom), one per hand family (left hands are mirror",
+        "images).",
+        "",
+        "| " + " | ".join(SUMMARY_HEADER) + " |",
+        "|" + "---|" * len(SUMMARY_HEADER),
+        *("| " + " | ".join(row) + " |" for row in summary_rows(reports)),
+        "",
+        markdown_table(reports, figures),
+        "",
+    ]
+    return "\n".join(lines)
 
 
 @app.command("design")
@@ -245,7 +368,9 @@ def adjust(
         "tip", "--frame", callback=one_of("tip", "palm"), help="Offset frame: tip (the fingertip's own) or palm."
     ),
     which: str = typer.Option(
-        "contract", "--which", callback=one_of("stretch", "contract", "both"),
+        "contract",
+        "--which",
+        callback=one_of("stretch", "contract", "both"),
         help="Posture to adjust: stretch, contract or both.",
     ),
     new_id: str = typer.Option(..., "--new-id", help="Id of the adjusted type."),
@@ -253,7 +378,9 @@ def adjust(
         ..., "--out", callback=folder_path, help="User library directory to write the new type file into."
     ),
     tolerance: float = typer.Option(
-        1.0, "--tolerance", callback=number_in(0.0, 100.0, low_open=True),
+        1.0,
+        "--tolerance",
+        callback=number_in(0.0, 100.0, low_open=True),
         help="Refuse if a fingertip would land further than this from its target, mm.",
     ),
     user_dir: list[Path] = USER_DIR,
