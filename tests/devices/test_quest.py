@@ -282,8 +282,8 @@ def test_one_client_drives_at_a_time(quest: QuestWristInput) -> None:
         assert _refused(quest.ws_url) == 403  # the second is refused while the first drives
         with connect(f"ws://127.0.0.1:{quest.port}/ws") as late:  # also when its token comes in a hello
             late.send(json.dumps({"type": "hello", "version": PROTOCOL_VERSION, "token": quest.token}))
-            late.send(_frame((0.0, 1.0, 0.5)))
-            with pytest.raises(Exception, match="1008"):
+            with pytest.raises(Exception, match="1008"):  # the refusal may already close the frame's send
+                late.send(_frame((0.0, 1.0, 0.5)))
                 late.recv(timeout=5)
         first.send(_frame((0.0, 1.0, -0.31)))
         _wait(lambda: quest.status().frames == 2)
