@@ -45,7 +45,7 @@ def test_the_ci_policy_overfits_the_two_demonstrations(pick_place_demos: Path, t
     pred = model.predict(torch.from_numpy(batch.points), torch.from_numpy(batch.state),
                          generator=torch.Generator().manual_seed(0))["action_pred"].numpy()
     # the EMA policy's chunks follow the demonstrations' far better than their mean does: the right hand's
-    # closing (learned first) and the right wrist's path (learned last; 300 steps only start on it)
+    # closing (learned first) and the right wrist's path (learned last; 500 steps only start on it)
     hand = np.abs(pred[..., 28:44] - batch.action[..., 28:44]).mean()
     hand_mean = np.abs(data.action[:, 28:44].mean(0) - batch.action[..., 28:44]).mean()
     assert hand < 0.35 * hand_mean, (hand, hand_mean)

@@ -172,7 +172,7 @@ PRESETS: dict[str, PolicyConfig] = {
     # wrist positions last; lr 1e-3 (not iDP3's 1e-4) so that a few hundred steps overfit two episodes
     "ci": PolicyConfig(
         num_points=64, pointnet_hidden=16, pointnet_out=16, state_mlp=(32, 32), diffusion_step_embed_dim=16,
-        down_dims=(64, 128), batch_size=16, steps=300, epochs=None, lr=1e-3, warmup_steps=20,
+        down_dims=(64, 128), batch_size=16, steps=500, epochs=None, lr=1e-3, warmup_steps=20,
         checkpoint_every=100, log_every=10, preset="ci",
     ),
     "cpu": PolicyConfig(
