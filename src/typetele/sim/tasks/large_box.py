@@ -28,6 +28,7 @@ from typetele.sim.tasks.base import (
     add_basket,
     add_free_body,
     body_pos,
+    body_speed,
     body_subtree_geoms,
     frame,
     grasp_and_place,
@@ -56,6 +57,7 @@ HINGE = np.array([BOX_POS[0] + INNER[0] + WALL, 0.0, TOP])
 LID_FRONT = BOX_POS[0] - INNER[0] - WALL - LIP  # x of the lip's edge
 BALL_R = 0.035  # m
 BALL_SHIFT = np.array([0.01, 0.0, -0.004])  # the ball against power_sphere_grasp's 4 cm design sphere
+HELD_SPEED = 0.1  # m/s, an item moving faster than the hand does is slipping or falling
 HOOK = "hook_pull"
 HOOK_CLOSURE = 0.7
 #: palm position relative to the lip's front-bottom edge (world, m) for the hook: the curled
@@ -90,10 +92,13 @@ class LargeBox(Task):
         self.layout["item"] = pos
         set_free_pose(model, data, "item", pos)
         self._right = body_subtree_geoms(model, "right/hand_")
+        self._box = body_subtree_geoms(model, "box")
 
     def success(self, model: mujoco.MjModel, data: mujoco.MjData) -> bool:
-        return (hinge_angle(model, data, "lid_hinge") > OPEN and body_pos(model, data, "item")[2] > TOP + 0.03
-                and touching(model, data, "item", self._right))
+        """The lid open past ``OPEN``; the item out of the box, above its rim, held still by the right hand."""
+        return (hinge_angle(model, data, "lid_hinge") > OPEN and body_pos(model, data, "item")[2] > TOP + BALL_R
+                and touching(model, data, "item", self._right) and not touching(model, data, "item", self._box)
+                and body_speed(model, data, "item") < HELD_SPEED)
 
     def solution(self) -> list[Phase]:
         # the hook: palm facing the box (+x), fingers pointing down
