@@ -2,7 +2,8 @@
 
 The solutions run through the real control stack (arm profile, IK, PD hands) on
 real contacts; object placements are jittered by the seed, so each proof runs
-for two seeds.
+for two seeds. Success is the task's check held for 0.2 s (see ``test_success_checks``
+for the near misses each check rejects).
 """
 
 import pytest
@@ -22,4 +23,4 @@ def test_scripted_solution_completes_the_task(name):
     for seed in SEEDS:  # one runner for both seeds: a run must not depend on the one before
         result = runner.run(seed)
         assert result.success, f"{name} seed {seed} failed after phases {result.phases}"
-        assert result.sim_time <= runner.task.time_limit
+        assert result.success_time is not None and result.success_time <= result.sim_time <= runner.task.time_limit

@@ -1,6 +1,5 @@
 """The nine task scenes: they build, reset per seed, and their success checks read the simulation state."""
 
-import mujoco
 import numpy as np
 import pytest
 from typer.testing import CliRunner
@@ -8,7 +7,6 @@ from typer.testing import CliRunner
 from typetele.cli.main import app
 from typetele.errors import UnknownNameError
 from typetele.sim.tasks import TASKS, make_task
-from typetele.sim.tasks.base import set_free_pose
 from typetele.sim.world import World
 
 PAPER_TASKS = {"pick_place", "collect_store", "handover", "pour_pan", "scissors", "spray", "kettle", "large_box",
@@ -44,37 +42,6 @@ def test_task_starts_unsolved_and_seeds_move_objects(task_world):
     for phase in task.solution():
         for side, goal in phase.hand.items():
             assert goal.type_id in task.type_ids[side]
-
-
-def _solved_by_state(name, model, data):
-    """Put the simulation in a state that completes the task, where that needs no grasp."""
-    from typetele.sim.tasks import pick_place, scissors, spray
-
-    if name == "pick_place":
-        set_free_pose(model, data, "ball", pick_place.BASKET + np.array([0.0, 0.0, 0.04]))
-        return True
-    if name == "spray":
-        data.qpos[model.joint("trigger_hinge").qposadr[0]] = spray.TRAVEL
-        return True
-    if name == "scissors":
-        sc = data.xpos[model.body("paper").id] - np.array([0.0, -0.04, 0.0])
-        set_free_pose(model, data, "scissors", sc, [0.7071, 0, 0, -0.7071])
-        data.qpos[model.joint("scissors_hinge").qposadr[0]] = 0.0
-        del scissors
-        return True
-    return False
-
-
-@pytest.mark.parametrize("name", ["pick_place", "spray", "scissors"])
-def test_success_checks_read_the_state(name):
-    task = make_task(name)
-    world = World.create(extras=task.build)
-    rng = np.random.default_rng(0)
-    world.reset(settle=lambda m, d: task.reset(m, d, rng))
-    assert not task.success(world.model, world.data)
-    assert _solved_by_state(name, world.model, world.data)
-    mujoco.mj_forward(world.model, world.data)
-    assert task.success(world.model, world.data)
 
 
 def test_cli_lists_tasks_as_json():

@@ -35,6 +35,8 @@ HUMAN_GRASP_FOR_TYPE: Mapping[str, tuple[str, tuple[float, ...]]] = {
     "scissors_grasp": ("thumb and two fingers in the bows", (0.75, 0.7, 0.7, 0.45, 0.4)),
     # a spray bottle: the grip wrapped, the index curling on the trigger
     "trigger_grasp": ("grip wrapped, index on the trigger", (0.8, 0.9, 0.95, 0.95, 0.95)),
+    # a paper strip held out for cutting: pinched between the thumb and the index
+    "finger_clamp": ("strip pinched between thumb and index", (0.6, 0.55, 0.3, 0.3, 0.3)),
     # a box lid's edge: the fingers hooked under it
     "hook_pull": ("fingers hooked under the lid", tuple(grasp_flexion("hook"))),
     # a cup and a cylinder in one hand: the last fingers hold one, thumb and index the other

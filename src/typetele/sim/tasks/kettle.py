@@ -95,9 +95,9 @@ class Kettle(Task):
             c, s = np.cos(a), np.sin(a)
             quat = [np.cos(a / 2), 0, 0, np.sin(a / 2)]
             low = -BODY_HALF + (opening if i == 3 * N_WALL // 4 else 0.0)  # the panel facing -y
-            k.add_geom(type=BOX, size=[SHELL_T / 2, half_w, (BODY_HALF - low) / 2], quat=quat, mass=0.5 * shell / N_WALL,
-                       pos=[(BODY_R - SHELL_T / 2) * c, (BODY_R - SHELL_T / 2) * s, (BODY_HALF + low) / 2], rgba=metal,
-                       condim=4)
+            k.add_geom(type=BOX, size=[SHELL_T / 2, half_w, (BODY_HALF - low) / 2], quat=quat,
+                       pos=[(BODY_R - SHELL_T / 2) * c, (BODY_R - SHELL_T / 2) * s, (BODY_HALF + low) / 2],
+                       mass=0.5 * shell / N_WALL, rgba=metal, condim=4)
         # the spout: an open-ended square channel (floor, sides, roof) from the opening, rising forwards
         start, axis, up = _spout_frame()
         quat = quat_from_rotvec([-SPOUT_RISE, 0.0, 0.0])  # its y axis along -axis, z along up

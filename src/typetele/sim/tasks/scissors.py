@@ -198,8 +198,7 @@ def strip_palm(near_end: np.ndarray) -> Pose:
 class Scissors(Task):
     name = "scissors"
     title = "Use Scissors"
-    description = ("Use scissors to cut the paper strip into two pieces: the right hand holds the strip, "
-                   "the left hand cuts it.")
+    description = "The right hand holds the paper strip while the left hand cuts it into two pieces with the scissors."
     type_ids = {"left": (TYPE,), "right": (HOLD,)}  # noqa: RUF012
     time_limit = 9.0
 
@@ -338,7 +337,7 @@ class Scissors(Task):
             self.notched = True
 
     def success(self, model: mujoco.MjModel, data: mujoco.MjData) -> bool:
-        """The strip severed in one cut, the cut piece fallen away, the strip in the right hand, the left hand on the scissors."""
+        """The strip severed in one cut, its piece fallen away, the rest in the right hand, the left on the scissors."""
         if self.cut_joint is None or self.notched:
             return False
         j = self.cut_joint

@@ -34,14 +34,14 @@ from typetele.sim.tasks.base import (
     HandGoal,
     Phase,
     Task,
+    add_basket,
     add_free_body,
     backed_off,
+    body_pos,
+    body_subtree_geoms,
     design_object,
     design_pose,
     grasp_palm,
-    add_basket,
-    body_pos,
-    body_subtree_geoms,
     hinge_angle,
     moved,
     set_free_pose,
@@ -105,7 +105,7 @@ def _in_bottle(palm_point: np.ndarray) -> np.ndarray:
 
 
 def spray_reach(drop: float) -> float:
-    """How far (m, horizontally) a level jet at ``SPRAY_SPEED`` carries over a fall of ``drop`` m, with the droplets' drag."""
+    """How far (m, horizontally) a level jet at ``SPRAY_SPEED`` carries over a fall of ``drop`` m, with drag."""
     tau, g = WATER.drag_s, 9.81
     t = np.sqrt(2 * drop / g)
     for _ in range(20):  # Newton on z(t) = g tau (t - tau (1 - exp(-t / tau))) = drop

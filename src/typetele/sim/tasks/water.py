@@ -71,7 +71,7 @@ class Water:
 
     def count_in_cylinder(self, data: mujoco.MjData, centre: FloatArray, radius: float, bottom: float,
                           top: float) -> int:
-        """How many droplets lie inside the upright cylinder of ``radius`` m about ``centre`` (x, y), z in [bottom, top]."""
+        """How many droplets lie in the upright cylinder of ``radius`` m about ``centre`` (x, y), z in [bottom, top]."""
         p = self.positions(data)
         inside = (np.linalg.norm(p[:, :2] - np.asarray(centre)[:2], axis=1) <= radius) & (p[:, 2] >= bottom) & (
             p[:, 2] <= top)
