@@ -9,7 +9,7 @@ handles, along the line where they meet. The blades meet ``DELTA`` per handle
 before the contract (at about 64 % of the closure), so the rest of the fingers'
 travel presses them shut.
 
-The scissors hang open on a pin through their pivot (a rack at the table's middle),
+The scissors hang open on a pin through their pivot (a rack over the strip's clip),
 blades down, the hinge level: their loops face the left hand, which comes from the
 side, its palm facing the rack (the hinge runs along the palm's normal), slides its
 thumb and index tips into the loops and works the blades. The right hand has taken
@@ -26,7 +26,7 @@ blades' plane and the strip's whole height at that joint between the blades, tha
 weld is switched off and the piece beyond it falls. A close that catches only part
 of the strip's height notches it: a strip notched first is not cut "in one cut".
 Success: the strip severed in one cut, the cut piece fallen away, the rest of the
-strip still in the right hand and the scissors in the left hand.
+strip still in the right hand and the left hand on the scissors.
 
 Frames: ``S`` = the scissors' root body (lower blade, thumb loop): origin at the
 pivot, z along the hinge, x along the closed blades.
@@ -95,12 +95,12 @@ CLIP_H = 0.06  # m, the clip's base: the strip stands on it, the right hand's fi
 CLIP_FROM = 0.078
 CLIP = np.array([0.45, -0.02])  # m, nominal world x-y of the strip's near end
 STRIP_UP = 0.15  # m the right hand lifts the strip out of the clip
-CUT_Y = 0.0  # m, world y of the cut is the clip's near end plus the held piece and this
 JITTER = 0.01  # m, the strip's and the rack's places vary this much either way
 RACK_JITTER = 0.005  # m, the rack's pin (and the scissors) vary this much either way about their place over the clip
 PIN_SPRING, PIN_FRICTION = 0.05, 0.01  # N m / rad, N m: the pin holds the hanging scissors at rest
 PIN_PLAY = 100.0  # N/m, the pin's play in the pivot (the scissors' weight sags it by 6 mm)
 HINGE_FRICTION = 0.006  # N m: the blades stay as they are left (gravity does not close the open V)
+
 
 def _angle(v: np.ndarray) -> float:
     return float(np.arctan2(v[1], v[0]))
