@@ -20,6 +20,13 @@ from typetele.errors import TypeteleError
 DATASET_NAME = "dataset.zarr"
 
 
+def sim_hand_families() -> tuple[str, ...]:
+    """Hand families with a left and a right model that the simulator can mount (one root body)."""
+    from typetele.robots.hands import HANDS
+
+    return tuple(sorted({s.family for s in HANDS.values() if s.palm_body != "world"}))
+
+
 @dataclass(frozen=True, kw_only=True)
 class DemoConfig:
     """What the demo runs.
@@ -36,6 +43,7 @@ class DemoConfig:
         backend: retrieval backend (``offline`` needs no network).
         video: write an mp4 per episode.
         fast_render: render without shadows and multisampling (see :class:`~typetele.teleop.rig.SimRig`).
+        hand: robot hand family on both arms (``leap``, ``allegro``, ``shadow``); the library needs its postures.
     """
 
     task: str = "pick_place"
@@ -49,10 +57,14 @@ class DemoConfig:
     backend: str = "offline"
     video: bool = True
     fast_render: bool = True
+    hand: str = "leap"
 
     def __post_init__(self) -> None:
         if self.episodes < 1:
             raise TypeteleError(f"--episodes must be >= 1, got {self.episodes}")
+        families = sim_hand_families()
+        if self.hand not in families:
+            raise TypeteleError(f"--hand {self.hand!r} is not a simulated hand; valid: {', '.join(families)}")
         if self.max_seconds is not None and not self.max_seconds > 0:
             raise TypeteleError(f"--max-seconds must be > 0 s, got {self.max_seconds}")
         if self.width % 2 or self.height % 2:
@@ -82,11 +94,14 @@ class EpisodeResult:
 
 @dataclass
 class DemoSummary:
+    """The demo's outcome; ``workspace`` is each arm's target box (its base frame, m) the sessions clamped into."""
+
     task: str
     plan: dict[str, Any]
     dataset: str
     episodes: list[EpisodeResult]
     retrieval_s: float
+    workspace: dict[str, dict[str, list[float]]] = field(default_factory=dict)
 
     @property
     def success_rate(self) -> float:
@@ -102,6 +117,7 @@ class DemoSummary:
             "recording_fps_min": min(fps) if fps else None,
             "dataset": self.dataset,
             "retrieval_s": round(self.retrieval_s, 2),
+            "workspace": self.workspace,
             "plan": self.plan,
         }
 
@@ -111,12 +127,18 @@ def run_demo(config: DemoConfig, *, progress: Callable[[int, float, float], None
     """Run the demo; ``progress(episode, sim_seconds_done, sim_seconds_total)`` is called now and then."""
     from typetele.library import TypeLibrary
     from typetele.record import EpisodeWriter, RecorderConfig, SimTimeRecorder, write_episode_video
+    from typetele.record.writer import check_can_record
     from typetele.retrieval.backends import make_retriever
     from typetele.sim.tasks import make_task
     from typetele.teleop.episode import operator_session, run_episode
     from typetele.teleop.rig import SimRig
 
     say = log or (lambda text: None)
+    out = Path(config.out)
+    recorder_config = RecorderConfig(fps=config.fps)
+    points, image = recorder_config.sampler.num_points, (config.height, config.width)
+    # an existing store of another camera size or rate is refused now, before any slow load or recording
+    check_can_record(out / DATASET_NAME, fps=config.fps, num_points=points, rgb_shape=image)
     task = make_task(config.task)
     library = TypeLibrary.load()
     start = time.perf_counter()
@@ -126,12 +148,10 @@ def run_demo(config: DemoConfig, *, progress: Callable[[int, float, float], None
     retrieval_s = time.perf_counter() - start
     say(f"plan for {task.description!r}: " + "; ".join(
         f"step {i + 1}: left={s.left} right={s.right}" for i, s in enumerate(plan.steps)))
-    sim = SimRig(task, width=config.width, height=config.height, fast_render=config.fast_render)
-    out = Path(config.out)
+    sim = SimRig(task, width=config.width, height=config.height, fast_render=config.fast_render, hand=config.hand)
     out.mkdir(parents=True, exist_ok=True)
-    writer = EpisodeWriter(out / DATASET_NAME, fps=config.fps, rgb_shape=(config.height, config.width),
+    writer = EpisodeWriter(out / DATASET_NAME, fps=config.fps, num_points=points, rgb_shape=image,
                            metadata={"task": task.name, "plan": plan.as_dict(), "source": "typetele demo"})
-    recorder_config = RecorderConfig(fps=config.fps)
     results: list[EpisodeResult] = []
     try:
         for k in range(config.episodes):
@@ -157,7 +177,7 @@ def run_demo(config: DemoConfig, *, progress: Callable[[int, float, float], None
             )
             if config.video and index is not None:
                 path = out / "videos" / f"episode_{index:03d}.mp4"
-                write_episode_video(out / DATASET_NAME, index, path)
+                write_episode_video(out / DATASET_NAME, index, path, view="rgb")
                 result.video = str(path)
             results.append(result)
             say(f"episode {k + 1}/{config.episodes} (seed {seed}): {'success' if success else 'failed'} "
@@ -165,7 +185,9 @@ def run_demo(config: DemoConfig, *, progress: Callable[[int, float, float], None
     finally:
         writer.close()
         sim.close()
+    workspace = {side: {"lower": box.lower.tolist(), "upper": box.upper.tolist()}
+                 for side, box in (sim.rig.workspace or {}).items()}
     summary = DemoSummary(task=task.name, plan=plan.as_dict(), dataset=str(out / DATASET_NAME), episodes=results,
-                          retrieval_s=retrieval_s)
+                          retrieval_s=retrieval_s, workspace=workspace)
     (out / "summary.json").write_text(json.dumps(summary.as_dict(), indent=2) + "\n", encoding="utf-8")
     return summary
