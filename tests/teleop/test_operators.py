@@ -176,3 +176,40 @@ def test_a_grasp_that_holds_the_object_up_is_not_retried(library, scene):
     assert op.view.holds("right")
     clock["t"] = lift.check_at + 0.01
     assert op.elapsed() == pytest.approx(lift.check_at + 0.01) and op.retries == []
+
+
+PARTS_SCENE = """
+<mujoco>
+  <worldbody>
+    <geom name="table" type="box" size="1 1 0.01" pos="0 0 -0.01"/>
+    <body name="lid" pos="0.5 0 0.1"><joint name="lid_hinge" type="hinge" axis="0 1 0"/>
+      <geom type="box" size="0.1 0.1 0.005" pos="-0.1 0 0" mass="0.2"/></body>
+    <body name="bottle" pos="0 0.5 0.05"><freejoint name="bottle"/><geom type="cylinder" size="0.03 0.05" mass="0.3"/>
+      <body name="trigger" pos="0.04 0 0.03"><joint name="trigger_hinge" type="hinge" axis="0 1 0"/>
+        <geom type="box" size="0.005 0.01 0.01" mass="0.01"/></body></body>
+    <body name="right/hand_if_ds" pos="0 0 0.5" mocap="true"><geom type="sphere" size="0.01"/></body>
+  </worldbody>
+</mujoco>
+"""
+
+
+def test_a_hinged_lid_touched_is_held_a_trigger_only_with_its_bottle_up():
+    """A hook on a lid that turns about its hinge holds it; a finger on a trigger holds nothing up until the
+    bottle the trigger is part of is up (the operator's lift check after a grasp reads this)."""
+    model = mujoco.MjModel.from_xml_string(PARTS_SCENE)
+    data = mujoco.MjData(model)
+    mujoco.mj_forward(model, data)
+    view = RobotView(model, data)
+    finger = model.body("right/hand_if_ds").mocapid[0]
+    assert not view.holds("right")  # touching nothing
+    data.mocap_pos[finger] = [0.42, 0.0, 0.114]  # the fingertip on the lid, near its hinge-free edge
+    mujoco.mj_forward(model, data)
+    assert view.touched_objects("right") == [model.body("lid").id] and view.holds("right")
+    data.mocap_pos[finger] = data.xpos[model.body("trigger").id] + [0.014, 0.0, 0.0]  # on the trigger's face
+    mujoco.mj_forward(model, data)
+    assert view.touched_objects("right") == [model.body("trigger").id] and not view.holds("right")
+    lift = np.array([0.0, 0.0, 0.05])
+    data.qpos[model.joint("bottle").qposadr[0] + 2] += lift[2]  # the bottle 5 cm up, the finger still on its trigger
+    data.mocap_pos[finger] += lift
+    mujoco.mj_forward(model, data)
+    assert view.touched_objects("right") == [model.body("trigger").id] and view.holds("right")

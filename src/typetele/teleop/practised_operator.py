@@ -70,6 +70,8 @@ class RobotView:
         self._hand = np.array([next((i for i, s in enumerate(SIDES) if n.startswith(f"{s}/hand_")), -1)
                                for n in names])
         self._rest = data.xpos.copy()  # where everything was when the operator first looked
+        first_joint = model.jnt_type[np.maximum(model.body_jntadr, 0)]
+        self._free = (model.body_jntnum > 0) & (first_joint == mujoco.mjtJoint.mjJNT_FREE)  # bodies on a free joint
         self._finger: dict[int, tuple[str, str]] = {}
         for b, name in enumerate(names):
             side, _, rest = name.partition("/hand_")
@@ -100,8 +102,19 @@ class RobotView:
         return sorted({int(b) for b in touched if self._object[b]})
 
     def holds(self, side: str) -> bool:
-        """Whether ``side``'s hand touches an object that is at least :data:`HELD_M` above its rest."""
-        return any(self.data.xpos[b][2] - self._rest[b][2] > HELD_M for b in self.touched_objects(side))
+        """Whether ``side``'s hand holds an object it touches: one at least :data:`HELD_M` above its rest.
+
+        A part of a free object (a spray bottle's trigger) is as high as that object; an object
+        hinged to the world (a box's lid) cannot be lifted off its rest, it turns about its hinge,
+        so touching it is holding it.
+        """
+        for body in self.touched_objects(side):
+            root = int(self.model.body_rootid[body])
+            if not self._free[root]:
+                return True
+            if self.data.xpos[root][2] - self._rest[root][2] > HELD_M:
+                return True
+        return False
 
     def target_shift(self, side: str) -> FloatArray:
         """(3,) m how far (horizontally) the object the hand went for has moved since the start, at most MAX_AIM_M.
