@@ -107,7 +107,7 @@ def test_bad_use_raises_clear_errors(tmp_path: Path) -> None:
 
 _CHILD = textwrap.dedent(
     """
-    import os, signal, sys
+    import os, signal, sys, time
     sys.path.insert(0, sys.argv[3])
     from conftest import H, N, W, make_frame
     from typetele.record import EpisodeWriter
@@ -125,6 +125,7 @@ _CHILD = textwrap.dedent(
             writer.add_frame(make_frame(i, episode=e))
             if e == 2 and i == 17:
                 print("MID", flush=True)
+                time.sleep(60)  # the parent's SIGKILL lands here, after 18 frames of the open episode
         writer.end_episode()
         print("EPISODE", e, flush=True)
     """

@@ -30,7 +30,17 @@ def test_cached_texts_come_back_the_same(offline):
 def test_torch_runs_on_one_thread_by_default(offline, monkeypatch):
     import torch
 
-    assert torch.get_num_threads() == 1
+    from typetele.retrieval import embedding
+
+    monkeypatch.delenv("TYPETELE_EMBEDDING_THREADS", raising=False)
+    monkeypatch.setattr(embedding, "_load", lambda _directory: offline.embedder._model)  # no second load
+    before = torch.get_num_threads()
+    try:
+        torch.set_num_threads(2)  # as another part of the process may have left it
+        SentenceEmbedder().load()
+        assert torch.get_num_threads() == 1
+    finally:
+        torch.set_num_threads(before)
     monkeypatch.setenv("TYPETELE_EMBEDDING_THREADS", "two")
     with pytest.raises(RetrievalError, match="TYPETELE_EMBEDDING_THREADS"):
         _threads()
