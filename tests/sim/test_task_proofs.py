@@ -21,8 +21,8 @@ SEEDS = {"pick_place": (0, 1)}  # every other task: seed 0
 
 #: open gap (issue 14): since the pump sprays only past 90% of the trigger's travel, the LEAP index, stalling about
 #: 0.1 rad short of its full curl, ends the pull at 70-100% of the travel depending on where the bottle sits in
-#: the hand; the scripted solution succeeds on 3 of seeds 0-5, not on seed 0 (a lower threshold, 60%, sprays
-#: too early and succeeds on none of seeds 0-9): the spray task's trigger needs retuning on seeds 0-99
+#: the hand; the scripted solution succeeds on 3 of seeds 0-5, not on seed 0 (a lower threshold, 60%,
+#: succeeds on none of seeds 0-9, for reasons not yet looked into): the trigger needs retuning on seeds 0-99
 OPEN = {"spray": "the trigger's pull ends short of the pump's threshold on seed 0 (issue 14, open)"}
 
 
