@@ -19,15 +19,7 @@ PROVEN = ("pick_place", "kettle", "spray", "handover", "two_objects", "pour_pan"
 SEEDS = {"pick_place": (0, 1)}  # every other task: seed 0
 
 
-#: open gap (issue 14): since the pump sprays only past 90% of the trigger's travel, the LEAP index, stalling about
-#: 0.1 rad short of its full curl, ends the pull at 70-100% of the travel depending on where the bottle sits in
-#: the hand; the scripted solution succeeds on 3 of seeds 0-5, not on seed 0 (a lower threshold, 60%,
-#: succeeds on none of seeds 0-9, for reasons not yet looked into): the trigger needs retuning on seeds 0-99
-OPEN = {"spray": "the trigger's pull ends short of the pump's threshold on seed 0 (issue 14, open)"}
-
-
-@pytest.mark.parametrize("name", [pytest.param(n, marks=pytest.mark.xfail(reason=OPEN[n])) if n in OPEN else n
-                                  for n in PROVEN])
+@pytest.mark.parametrize("name", PROVEN)
 def test_scripted_solution_completes_the_task(name):
     runner = ScriptedRunner(make_task(name))
     for seed in SEEDS.get(name, (0,)):
