@@ -125,7 +125,8 @@ _CHILD = textwrap.dedent(
             writer.add_frame(make_frame(i, episode=e))
             if e == 2 and i == 17:
                 print("MID", flush=True)
-                time.sleep(60)  # the parent's SIGKILL lands here, after 18 frames of the open episode
+                if mode == "mid":
+                    time.sleep(60)  # the parent's SIGKILL lands here, after 18 frames of the open episode
         writer.end_episode()
         print("EPISODE", e, flush=True)
     """
