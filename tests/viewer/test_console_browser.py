@@ -71,7 +71,8 @@ def test_the_page_switches_a_type_stops_the_arms_and_makes_a_screenshot(running,
         assert session.mappers["left"].type_id == choice
 
         arms = session.rig.arms
-        assert _until(lambda: any(np.any(arm._twist) for arm in arms.values())), f"the arms were moving: {session.health()}"
+        moving = _until(lambda: any(np.any(arm._twist) for arm in arms.values()))
+        assert moving, f"the arms were moving: {session.health()}"
         page.get_by_role("button", name="E-STOP").click(force=True)
         assert _until(lambda: session.estop.engaged)
         assert _until(lambda: all(not np.any(arm._twist) for arm in arms.values())), "zero twist to both arms"
