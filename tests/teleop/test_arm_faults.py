@@ -101,7 +101,9 @@ def test_a_stalled_control_thread_is_caught_by_the_session(sim, library):
         faults = [e for e in session.events if e.kind == "arm_fault"]
         assert len(faults) == 1 and "stalled" in faults[0].message
         limit = session.config.arm.stall_after
-        assert limit - 0.02 <= arm.stopped_at - arm.fault_at < limit + 0.2  # from the last tick's start
+        # the stall counts from the last tick's start, which precedes the blocked read by that tick's own work
+        # (tens of ms on a busy machine)
+        assert limit - 0.05 <= arm.stopped_at - arm.fault_at < limit + 0.2
         after = [p for t, p in track if t >= arm.fault_at]
         assert _travel(after) < 0.2 * (limit + 0.2) + 0.01, "stopped within the stall limit, not run away"
         assert np.linalg.norm(after[-1] - after[-20]) < 2e-4, "at rest"
