@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import re
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -350,17 +350,7 @@ class _Planner:
         name, best = max(((n, float(self._scene_vectors[n] @ v)) for n in self.scene), key=lambda x: x[1])
         if best < SCENE_MATCH:
             return m
-        return Mention(
-            text=name,
-            head=name.split()[-1],
-            verb=m.verb,
-            relation=m.relation,
-            clause=m.clause,
-            part=m.part,
-            hand=m.hand,
-            modifiers=m.modifiers,
-            start=m.start,
-        )
+        return replace(m, text=name, head=name.split()[-1], pronoun=False, substance_of=None)
 
     # ------------------------------------------------------------------ hands and steps
     def _release(self, c: Clause, concrete: list[Mention], pronouns: list[Mention]) -> None:
