@@ -45,7 +45,7 @@ def _until(condition, timeout_s=30.0):
 
 def test_the_url_is_loopback_with_a_token(running):
     console = running["console"]
-    assert console.url.startswith(f"http://127.0.0.1:{console.gate.port}/?token=") and len(console.token) >= 16
+    assert console.url.startswith(f"http://127.0.0.1:{console.port}/?token=") and len(console.token) >= 16
 
 
 def test_buttons_go_through_the_sessions_command_queue(running):
@@ -77,17 +77,27 @@ def test_the_page_state_follows_the_session(running):
     assert _until(lambda: console.update_rate_hz() > 0 and len(console.update_times) > 20)
     assert console.error is None
     console.say("switch right to power disk grasp")
-    assert _until(lambda: "Power Disk Grasp" in console._hands["right"]["type"].content)
+    assert _until(lambda: "Power Disk Grasp" in console.page().get("right.type", ""))
     sample = session.hand_device.slot.get()
-    shown = np.array([s.value for s in console._hands["right"]["ratios"]])
+    assert _until(lambda: len(console.page().get("right.ratios", [])) == 5)
+    shown = np.array(console.page()["right.ratios"])
     assert np.all((shown >= 0) & (shown <= 1)) and sample is not None
-    assert _until(lambda: all(b.label in session.library for b in console._hands["right"]["buttons"]))
-    labels = [b.label for b in console._hands["right"]["buttons"]]
+    assert _until(lambda: all(t in session.library for t in console.page().get("right.buttons", ["-"])))
+    labels = console.page()["right.buttons"]
     assert "power_disk_grasp" not in labels and len(set(labels)) == len(labels), "the others, each once"
-    assert _until(lambda: "camera" in console._health.content and "hand" in console._health.content)
-    assert _until(lambda: console._cloud.points.shape[0] > 100), "the camera's points reached the scene"
-    cloud = console._cloud.points
-    assert np.all(np.isfinite(cloud)) and cloud[:, 2].max() < 2.0
+    assert _until(lambda: "camera" in console.page().get("health", "") and "hand" in console.page()["health"])
+    assert _until(lambda: console.page().get("cloud_points", 0) > 100), "the camera's points reached the scene"
+    page = console.page()
+    assert page["cloud_finite"] and page["cloud_top_z"] < 2.0
+
+
+def test_the_page_is_served_by_a_process_of_its_own(running):
+    """The page's serving never holds this process's interpreter lock: its server runs in a child."""
+    import os
+
+    console = running["console"]
+    assert console._process.poll() is None and console._process.pid != os.getpid()
+    assert console.page()["clients"] == console.clients == 0
 
 
 def test_end_session_ends_the_run(running):
@@ -96,6 +106,37 @@ def test_end_session_ends_the_run(running):
     assert _until(lambda: "summary" in running, 30)
     assert running["summary"].end_reason == "console: End session"
     assert running["summary"].console_url == console.url
+
+
+def test_a_dead_page_process_is_reported_and_the_session_goes_on():
+    """SIGKILL the page's process mid-session: one clear notice, the robot keeps its loop, the end is clean."""
+    import os
+    import signal
+
+    box: dict = {}
+    ready = threading.Event()
+
+    def on_start(session, console):
+        box["session"], box["console"] = session, console
+        ready.set()
+
+    prepared = prepare(LiveConfig(console_port=0, scene="none", width=160, height=120))
+    thread = threading.Thread(target=lambda: box.setdefault("summary", run_live(
+        prepared, log=lambda text: None, on_start=on_start)), daemon=True)
+    thread.start()
+    assert ready.wait(180), "the session did not start"
+    session, console = box["session"], box["console"]
+    try:
+        os.kill(console._process.pid, signal.SIGKILL)
+        assert _until(lambda: any(e.kind == "console" and "page process ended" in e.message
+                                  for e in session.events)), [e.message for e in session.events]
+        ticks = len(session.tick_start)
+        assert _until(lambda: len(session.tick_start) > ticks + 20), "the control loop goes on"
+        assert console.error is not None
+    finally:
+        session.request_end("test: after the page died")
+        thread.join(60)
+    assert box["summary"].end_reason == "test: after the page died"
 
 
 # ---------------------------------------------------------------------- the panels' text
@@ -130,3 +171,22 @@ def test_the_point_cloud_keeps_each_points_colour():
     assert points.shape == (16, 3) and np.all(colors == [200, 10, 10])
     few, few_colors = colored_cloud(frame, stride=1, limit=5)
     assert few.shape == (5, 3) and few_colors.shape == (5, 3)
+
+
+def test_a_subsampled_frame_gives_the_same_points_as_striding_the_full_one():
+    from typetele.devices.robot import CameraIntrinsics, Pose, RGBDFrame
+    from typetele.viewer.console import subsampled
+
+    rng = np.random.default_rng(3)
+    depth = rng.uniform(0.3, 2.0, (48, 64)).astype(np.float32)
+    depth[rng.random(depth.shape) < 0.2] = 0.0
+    rgb = rng.integers(0, 255, (48, 64, 3), dtype=np.uint8)
+    pose = Pose(np.array([0.1, -0.2, 1.3]), np.array([0.9, 0.1, -0.3, 0.2]) / np.linalg.norm([0.9, 0.1, -0.3, 0.2]))
+    frame = RGBDFrame(rgb=rgb, depth=depth, intrinsics=CameraIntrinsics(64, 48, 50.0, 52.0, 31.2, 23.7),
+                      world_T_camera=pose, stamp=1.0)
+    small = subsampled(frame, 4)
+    assert small.depth.shape == (12, 16) and small.rgb.shape == (12, 16, 3)
+    want_points, want_colors = colored_cloud(frame, stride=4, limit=10**6)
+    got_points, got_colors = colored_cloud(small, stride=1, limit=10**6)
+    np.testing.assert_allclose(got_points, want_points, atol=1e-5)
+    assert np.array_equal(got_colors, want_colors)

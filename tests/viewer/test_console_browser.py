@@ -59,10 +59,10 @@ def test_the_page_switches_a_type_stops_the_arms_and_makes_a_screenshot(running,
 
     session, console = running["session"], running["console"]
     assert console.ranking_final.wait(120), "the buttons got their final labels"
-    assert _until(lambda: all(b.label in session.library for b in console._hands["left"]["buttons"]))
+    assert _until(lambda: all(t in session.library for t in console.page().get("left.buttons", ["-"])))
     with console_page(console.url, width=1024, height=640) as page:
         assert _until(lambda: console.clients >= 1), "the page's WebSocket came through the gate"
-        choice = console._hands["left"]["buttons"][0].label
+        choice = console.page()["left.buttons"][0]
         assert session.types()["left"] != choice
         # the left hand's panel comes first; force: software WebGL keeps the page busy, so skip the wait for
         # "stable" (a real mouse click at the button all the same)

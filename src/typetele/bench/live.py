@@ -103,8 +103,10 @@ def _measure_window(session: Any, console: Any, seconds: float, marks: dict[str,
     if console is not None:
         updates = list(console.update_times)[upd0:]
         costs = list(console.update_cost_s)[upd0:]
+        cpu = list(console.update_cpu_s)[upd0:]
         figures["console_hz"] = round(len(updates) / elapsed, 1)
         figures["console_update_ms"] = _ms(costs)
+        figures["console_update_cpu_ms"] = _ms(cpu)
         figures["console_clients"] = console.clients
     marks["figures"] = figures
 

@@ -13,14 +13,11 @@ console then ranks by category and shows no pictures; a new task is refused).
 
 from __future__ import annotations
 
-import contextlib
 import os
-import subprocess
-import sys
 import threading
-from multiprocessing.connection import Connection
 from typing import Any
 
+from typetele.core.child_process import child_connections, end_child
 from typetele.errors import TypeteleError
 
 
@@ -109,22 +106,9 @@ class HelperProcess:
         """Start the child interpreter on two pipes of its own (its stdout and stderr stay the terminal's)."""
         if self._process is not None:
             return
-        import typetele
+        from typetele.core.child_process import spawn_child
 
-        package_root = os.path.dirname(os.path.dirname(os.path.abspath(typetele.__file__)))
-        env = {**os.environ, "PYTHONPATH": os.pathsep.join(p for p in (package_root, os.environ.get("PYTHONPATH"))
-                                                           if p)}  # the child imports this very typetele
-        to_child_r, to_child_w = os.pipe()
-        to_parent_r, to_parent_w = os.pipe()
-        try:
-            self._process = subprocess.Popen(
-                [sys.executable, "-m", "typetele.teleop.helper_process", str(to_child_r), str(to_parent_w)],
-                pass_fds=(to_child_r, to_parent_w), stdin=subprocess.DEVNULL, start_new_session=True, env=env)
-        finally:
-            os.close(to_child_r)
-            os.close(to_parent_w)
-        self._send = Connection(to_child_w, readable=False)
-        self._recv = Connection(to_parent_r, writable=False)
+        self._process, self._send, self._recv = spawn_child("typetele.teleop.helper_process")
         if self.backend != "offline":
             self.call("backend", self.backend)
 
@@ -142,15 +126,9 @@ class HelperProcess:
                 pass
             finally:
                 self._lock.release()
-            with contextlib.suppress(subprocess.TimeoutExpired):
-                process.wait(timeout_s)
-        if process.poll() is None:  # busy with a long request (a model load), or stuck: end it now
+        else:  # busy with a long request (a model load), or stuck: end it now
             process.terminate()
-            try:
-                process.wait(timeout_s)
-            except subprocess.TimeoutExpired:
-                process.kill()
-                process.wait(timeout_s)
+        end_child(process, timeout_s)
         self._send.close()
         self._recv.close()
 
@@ -187,4 +165,4 @@ class HelperProcess:
 
 
 if __name__ == "__main__":  # the child: python -m typetele.teleop.helper_process READ_FD WRITE_FD
-    _serve(Connection(int(sys.argv[1]), writable=False), Connection(int(sys.argv[2]), readable=False))
+    _serve(*child_connections())

@@ -5,21 +5,21 @@ camera's point cloud, the plan with the current step, the type of each hand with
 stretch | contract pictures, a type switch per hand ranked for the current step,
 per-finger ratio bars, device health, recording state, a command box, the event log,
 and an e-stop. Buttons and the command box go into the session's one command queue
-(the e-stop engages at once, from the console's thread).
+(the e-stop engages at once, on the thread that reads the page's actions).
 
-Threads: viser serves on its own thread (and runs callbacks on its pool); the
-console's update thread refreshes the page at ``update_hz`` (the robot at
-``pose_hz``, the point cloud at ``cloud_hz``; twice a second while no page is open)
-from copies taken under short locks, so the session loop never waits for it;
-thumbnails render on a worker of their own (in the helper process when one is given).
-Type ranking and pictures run in the live session's helper process, which keeps the
-embedding model out of this one. :meth:`OperatorConsole.stop` ends them all.
+Processes and threads: the page itself (viser, the gate, the meshes, the point cloud)
+lives in a child interpreter (:mod:`typetele.viewer.console_page`), so that
+serialising and serving it never holds this process's interpreter lock while the
+control loop waits. Here, the console's update thread takes copies of the session's
+state under short locks at ``update_hz`` (the robot at ``pose_hz``, the point cloud at
+``cloud_hz``; twice a second while no page is open) and sends only what changed; a
+reader thread takes the page's actions. Type ranking and pictures run in the live
+session's helper process. :meth:`OperatorConsole.stop` ends them all.
 """
 
 from __future__ import annotations
 
-import contextlib
-import io
+import queue
 import threading
 import time
 from collections import deque
@@ -30,17 +30,21 @@ import numpy as np
 import numpy.typing as npt
 
 from typetele.errors import TypeteleError
-from typetele.robots.fingers import FINGERS
 from typetele.teleop.commands import Command
-from typetele.viewer.gate import TokenGate, new_token
+from typetele.viewer.console_page import MESH_RESOLUTION, SIDES, SWITCH_BUTTONS, colored_cloud, subsampled
+from typetele.viewer.gate import new_token
 
-SIDES = ("left", "right")
-SWITCH_BUTTONS = 6
+__all__ = ["ConsoleError", "OperatorConsole", "colored_cloud", "health_markdown", "plan_markdown",
+           "recording_markdown", "subsampled"]
+
 EVENT_LINES = 12
-CLOUD_POINTS = 6000
-MESH_RESOLUTION = 4e-3  # m (the camera's own fast-mode grid): both robots in about 120k triangles
 IDLE_PERIOD_S = 0.5  # refresh period while no page is open
 POSE_TOLERANCE = 1e-3  # m and quaternion components: a body that moved less is not sent again
+START_TIMEOUT_S = 120.0  # the page's process: imports, meshes of both robots, the server
+
+
+class ConsoleError(TypeteleError):
+    """The console's page process failed to start, or ended."""
 
 
 # ---------------------------------------------------------------------- text of the panels
@@ -73,18 +77,6 @@ def recording_markdown(recording: bool, episodes: int, since_s: float | None, ca
     return f"idle; {episodes} episode(s) saved this session"
 
 
-def colored_cloud(frame: Any, *, stride: int = 4, limit: int = CLOUD_POINTS,
-                  rng: np.random.Generator | None = None) -> tuple[npt.NDArray[np.float32], npt.NDArray[np.uint8]]:
-    """(N, 3) world points and (N, 3) RGB of a camera frame, every ``stride``-th pixel, at most ``limit``."""
-    points = frame.point_cloud(frame="world", stride=stride)
-    valid = frame.depth[::stride, ::stride] > 0
-    colors = frame.rgb[::stride, ::stride][valid]
-    if len(points) > limit:
-        pick = (rng or np.random.default_rng(0)).choice(len(points), limit, replace=False)
-        points, colors = points[pick], colors[pick]
-    return points.astype(np.float32), np.ascontiguousarray(colors, dtype=np.uint8)
-
-
 class OperatorConsole:
     """The browser console of a :class:`~typetele.teleop.live.LiveSession` (see the module docstring).
 
@@ -109,7 +101,8 @@ class OperatorConsole:
         from typetele.viewer.thumbnails import Thumbnails
 
         self.session, self.live, self.library = session, live, library
-        self.host, self.port, self.token = host, port, token or new_token()
+        self.host, self.token = host, token or new_token()
+        self.port = port  # the gate's port once started (``port`` 0 picks one)
         self.update_period = 1.0 / update_hz
         self.pose_period = 1.0 / pose_hz
         self.cloud_period = 1.0 / cloud_hz
@@ -118,19 +111,25 @@ class OperatorConsole:
         if thumbnails:
             self.thumbnails = Thumbnails(library, render=helper.thumbnail if helper is not None else None)
         self.mesh_resolution = mesh_resolution
-        self.server: Any = None
-        self.gate: TokenGate | None = None
+        self.sides = tuple(side for side in SIDES if side in session.mappers)
+        self._url: str | None = None
+        self._process: Any = None
+        self._send_conn: Any = None
+        self._recv_conn: Any = None
+        self._send_lock = threading.Lock()
         self._stop = threading.Event()
         self._thread: threading.Thread | None = None
+        self._reader: threading.Thread | None = None
         self._rank_thread: threading.Thread | None = None
+        self._answers: queue.Queue[tuple[str, Any]] = queue.Queue()
         self.update_times: deque[float] = deque(maxlen=100_000)
-        self.update_cost_s: deque[float] = deque(maxlen=100_000)
+        self.update_cost_s: deque[float] = deque(maxlen=100_000)  # wall time of each update here, s
+        self.update_cpu_s: deque[float] = deque(maxlen=100_000)  # CPU time of the update thread per update, s
         self.clients = 0
         self._shown: dict[str, Any] = {}
         self._ranked: dict[str, list[str]] = {}
         self._rank_key: tuple[Any, ...] | None = None
         self.ranking_final = threading.Event()  # set once the current step's ranking is the embedding's
-        self._bodies: dict[int, Any] = {}
         self._sent_poses: dict[int, npt.NDArray[np.float64]] = {}
         self._rates: dict[str, tuple[float, int]] = {}
         self.error: BaseException | None = None
@@ -139,48 +138,59 @@ class OperatorConsole:
     @property
     def url(self) -> str:
         """The link to open (loopback address, gate port, token)."""
-        assert self.gate is not None, "start() the console first"
-        return self.gate.url
+        assert self._url is not None, "start() the console first"
+        return self._url
 
     def start(self) -> None:
-        """Serve the page (viser on a private loopback port, the gate in front) and start updating it."""
-        import viser
+        """Start the page's process, wait until it serves, then start updating it.
 
-        with contextlib.redirect_stdout(io.StringIO()):  # viser prints its own banner; the session prints the URL
-            self.server = viser.ViserServer(host="127.0.0.1", port=0, label="TypeTele", verbose=False)
+        Raises:
+            ConsoleError: the page's process failed to start (its reason), or took over ``START_TIMEOUT_S``.
+        """
+        from typetele.core.child_process import spawn_child
+
+        self._process, self._send_conn, self._recv_conn = spawn_child("typetele.viewer.console_page")
+        settings = {"host": self.host, "port": self.port, "token": self.token, "sides": self.sides,
+                    "type_ids": tuple(self.library.ids), "mesh_resolution": self.mesh_resolution,
+                    "model": self.live.model if self.live is not None else None}
         try:
-            self.gate = TokenGate(self.server.get_port(), token=self.token, host=self.host, port=self.port)
-            self.gate.start()
-            self.server.on_client_connect(self._on_connect)
-            self.server.on_client_disconnect(self._on_disconnect)
-            self._build_scene()
-            self._build_panel()
+            self._post(("init", settings))
+            if not self._recv_conn.poll(START_TIMEOUT_S):
+                raise ConsoleError(f"the console's page did not start within {START_TIMEOUT_S:.0f} s")
+            kind, answer = self._recv_conn.recv()
+            if kind != "ready":
+                raise ConsoleError(f"the console's page failed to start: {answer}")
+        except (EOFError, OSError) as exc:
+            self.stop()
+            raise ConsoleError(f"the console's page process ended while starting ({type(exc).__name__})") from None
         except BaseException:
             self.stop()
             raise
+        self.port, self._url = answer["port"], answer["url"]
         if self.thumbnails is not None:
             self.thumbnails.start()
         self._stop.clear()
+        self._reader = threading.Thread(target=self._read, name="console-actions", daemon=True)
+        self._reader.start()
         self._thread = threading.Thread(target=self._run, name="console-update", daemon=True)
         self._thread.start()
 
     def stop(self, timeout_s: float = 3.0) -> None:
-        """Stop updating, then the gate, viser and the thumbnail worker (each joined with a timeout)."""
+        """Stop updating, then the page's process and the thumbnail worker (each joined with a timeout)."""
+        from typetele.core.child_process import end_child
+
         self._stop.set()
         if self._thread is not None:
             self._thread.join(timeout_s)
             self._thread = None
-        if self.gate is not None:
-            self.gate.stop()
-        if self.server is not None:
-            # viser's thread prints "Server stopped" when it ends; wait for it here so that the line never lands
-            # on stdout after the session's last (JSON) line
-            thread = getattr(getattr(self.server, "_websock_server", None), "_server_thread", None)
-            with contextlib.redirect_stdout(io.StringIO()):
-                self.server.stop()
-                if thread is not None:
-                    thread.join(timeout_s)
-            self.server = None
+        process, self._process = self._process, None
+        if process is not None:
+            self._post(None)
+            end_child(process, timeout_s)
+            self._send_conn.close()
+            if self._reader is not None:
+                self._reader.join(timeout_s)
+            self._recv_conn.close()
         if self.thumbnails is not None:
             self.thumbnails.stop()
 
@@ -191,11 +201,53 @@ class OperatorConsole:
             return 0.0
         return (len(times) - 1) / (times[-1] - times[0])
 
-    def _on_connect(self, client: Any) -> None:
-        self.clients += 1
+    def page(self, timeout_s: float = 10.0) -> dict[str, Any]:
+        """What the page shows now: the keys of :mod:`typetele.viewer.console_page`'s changes as shown, the
+        point cloud's ``cloud_points``, ``cloud_top_z`` (m) and ``cloud_finite``, and ``clients``."""
+        while not self._answers.empty():
+            self._answers.get_nowait()
+        self._post(("query", None))
+        try:
+            return self._answers.get(timeout=timeout_s)[1]
+        except queue.Empty:
+            raise ConsoleError(f"the console's page did not answer within {timeout_s:.0f} s") from None
 
-    def _on_disconnect(self, client: Any) -> None:
-        self.clients -= 1
+    def _post(self, message: Any) -> bool:
+        """Send one message to the page's process; ``False`` when it is gone."""
+        with self._send_lock:
+            try:
+                self._send_conn.send(message)
+                return True
+            except (OSError, ValueError):
+                return False
+
+    def _fail(self, text: str) -> None:
+        if self.error is None:
+            self.error = ConsoleError(text)
+            self.session.notice("console", f"console updates stopped: {text}")
+
+    def _read(self) -> None:
+        """The page's messages: actions, the count of open pages, answers to :meth:`page`."""
+        actions = {"switch": self.switch, "say": self.say, "estop": self.estop, "end": self.end_session}
+        while True:
+            try:
+                kind, payload = self._recv_conn.recv()
+            except (EOFError, OSError, ValueError):
+                if not self._stop.is_set():
+                    self._fail("the console's page process ended")
+                return
+            if kind == "action":
+                action, args = payload
+                try:
+                    actions[action](*args)
+                except (KeyError, TypeError, TypeteleError) as exc:
+                    self.session.notice("rejected", f"console {action} {args!r}: {exc}")
+            elif kind == "clients":
+                self.clients = int(payload)
+            elif kind == "state":
+                self._answers.put((kind, payload))
+            elif kind == "failed":
+                self._fail(f"the console's page failed: {payload}")
 
     # ------------------------------------------------------------------ actions (any thread)
     def switch(self, side: str, type_id: str) -> None:
@@ -221,189 +273,110 @@ class OperatorConsole:
     def end_session(self) -> None:
         self.session.request_end("console: End session")
 
-    # ------------------------------------------------------------------ building the page
-    def _build_scene(self) -> None:
-        scene = self.server.scene
-        self.server.initial_camera.position = (-0.9, 0.0, 1.5)
-        self.server.initial_camera.look_at = (0.45, 0.0, 0.75)
-        self.server.initial_camera.up = (0.0, 0.0, 1.0)
-        scene.set_up_direction("+z")
-        scene.add_grid("/floor", width=3.0, height=3.0, cell_size=0.25, position=(0.4, 0.0, 0.0))
-        if self.live is None:
-            return
-        from typetele.viewer.meshes import body_meshes
-
-        for k, mesh in enumerate(body_meshes(self.live.model, resolution=self.mesh_resolution)):
-            if mesh.body not in self._bodies:
-                self._bodies[mesh.body] = scene.add_frame(f"/robot/{mesh.name}", show_axes=False)
-            scene.add_mesh_simple(f"/robot/{mesh.name}/part{k}", mesh.vertices, mesh.faces, color=mesh.color,
-                                  opacity=None if mesh.opacity >= 0.99 else mesh.opacity, side="double",
-                                  cast_shadow=False, receive_shadow=False)
-        self._pose_bodies(force=True)
-        self._cloud = scene.add_point_cloud("/camera/points", np.zeros((1, 3), np.float32),
-                                            np.zeros((1, 3), np.uint8), point_size=0.004, point_shape="circle")
-
-    def _build_panel(self) -> None:
-        gui = self.server.gui
-        self._status = gui.add_markdown("starting")
-        estop = gui.add_button("E-STOP", color="red", hint="Emergency stop: arms and hands hold now")
-        estop.on_click(lambda _: self.estop())
-        resume = gui.add_button("Resume", hint="Release the emergency stop")
-        resume.on_click(lambda _: self.say("resume"))
-        end = gui.add_button("End session", color="gray", hint="Stop the arms, close the recording, end")
-        end.on_click(lambda _: self.end_session())
-        with gui.add_folder("Plan"):
-            self._plan = gui.add_markdown("")
-            steps = gui.add_button_group("Step", ("Previous step", "Next step"))
-            steps.on_click(lambda event: self.say(str(event.target.value).lower()))
-        self._hands: dict[str, dict[str, Any]] = {}
-        for side in SIDES:
-            if side not in self.session.mappers:
-                continue
-            with gui.add_folder(f"{side.capitalize()} hand"):
-                parts: dict[str, Any] = {"type": gui.add_markdown("")}
-                parts["image"] = gui.add_image(np.full((80, 160, 3), 255, np.uint8), label="stretch | contract")
-                parts["ratios"] = [gui.add_slider(f, min=0.0, max=1.0, step=0.01, initial_value=0.0, disabled=True)
-                                   for f in FINGERS]
-                gui.add_markdown("switch type (ranked for this step):")
-                buttons = []
-                for _ in range(SWITCH_BUTTONS):
-                    button = gui.add_button("-")
-                    button.on_click(lambda event, side=side: self._clicked(side, event.target.label))
-                    buttons.append(button)
-                parts["buttons"] = buttons
-                every = gui.add_dropdown("any type", ("-", *self.library.ids), initial_value="-")
-                every.on_update(lambda event, side=side: self._picked(side, event.target))
-                parts["dropdown"] = every
-                self._hands[side] = parts
-        with gui.add_folder("Devices"):
-            self._health = gui.add_markdown("")
-        with gui.add_folder("Recording"):
-            self._recording = gui.add_markdown("")
-            record = gui.add_button_group("Episode", ("Start", "Stop", "Discard"))
-            record.on_click(lambda event: self.say(
-                {"Start": "start recording", "Stop": "stop recording", "Discard": "discard"}[event.target.value]))
-        with gui.add_folder("Command"):
-            self._command = gui.add_text("say", initial_value="", hint="e.g. switch right to tip pinch")
-            send = gui.add_button("Send")
-            send.on_click(lambda _: self._send())
-        with gui.add_folder("Events"):
-            self._events = gui.add_markdown("")
-
-    def _clicked(self, side: str, label: str) -> None:
-        if label in self.library:
-            self.switch(side, label)
-
-    def _picked(self, side: str, dropdown: Any) -> None:
-        value = dropdown.value
-        if value in self.library:
-            self.switch(side, value)
-            dropdown.value = "-"
-
-    def _send(self) -> None:
-        text = self._command.value
-        self._command.value = ""
-        self.say(text)
-
     # ------------------------------------------------------------------ updating
     def _run(self) -> None:
         next_cloud = next_slow = next_pose = 0.0
         deadline = time.perf_counter()
         while not self._stop.is_set():
             start = time.perf_counter()
+            cpu_start = time.thread_time()
             watched = self.clients > 0  # without a page open, refresh slowly: the state stays current, cheaply
             period = self.update_period if watched else IDLE_PERIOD_S
+            changes: dict[str, Any] = {}
             try:
-                with self.server.atomic():
-                    if start >= next_pose:
-                        next_pose = start + (self.pose_period if watched else IDLE_PERIOD_S)
-                        self._pose_bodies()
-                    self._fast_panels()
-                    if start >= next_slow:
-                        next_slow = start + 0.2
-                        self._slow_panels()
+                if start >= next_pose:
+                    next_pose = start + (self.pose_period if watched else IDLE_PERIOD_S)
+                    changes["poses"] = self._moved_bodies()
+                self._fast_panels(changes)
+                if start >= next_slow:
+                    next_slow = start + 0.2
+                    self._slow_panels(changes)
                 if start >= next_cloud:
                     next_cloud = start + (self.cloud_period if watched else IDLE_PERIOD_S)
-                    self._update_cloud()
+                    self._new_cloud(changes)
             except Exception as exc:  # the page stops refreshing; the session is told once and goes on
-                self.error = exc
-                self.session.notice("console", f"console updates stopped: {type(exc).__name__}: {exc}")
+                self._fail(f"{type(exc).__name__}: {exc}")
+                return
+            if not changes.get("poses"):
+                changes.pop("poses", None)
+            if changes and not self._post(("update", changes)):
+                if not self._stop.is_set():
+                    self._fail("the console's page process ended")
                 return
             self.update_times.append(start)
             self.update_cost_s.append(time.perf_counter() - start)
+            self.update_cpu_s.append(time.thread_time() - cpu_start)
             deadline += period
             now = time.perf_counter()
             if now - deadline > period:
                 deadline = now
             self._stop.wait(max(0.0, min(deadline - now, period)))
 
-    def _pose_bodies(self, force: bool = False) -> None:
-        if self.live is None or not self._bodies:
-            return
+    def _moved_bodies(self) -> dict[int, tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]]:
+        """Bodies that moved more than :data:`POSE_TOLERANCE` since last sent: {id: (pos (3,), wxyz (4,))}."""
+        if self.live is None:
+            return {}
         pos, quat = self.live.body_poses()
-        for body, handle in self._bodies.items():
-            pose = np.concatenate([pos[body], quat[body]])
+        poses = np.concatenate([pos, quat], axis=1)
+        moved = {}
+        for body, pose in enumerate(poses):
             last = self._sent_poses.get(body)
-            if force or last is None or np.abs(pose - last).max() > POSE_TOLERANCE:
-                handle.position = pos[body]
-                handle.wxyz = quat[body]
+            if last is None or np.abs(pose - last).max() > POSE_TOLERANCE:
+                moved[body] = (pos[body], quat[body])
                 self._sent_poses[body] = pose
+        return moved
 
-    def _set(self, key: str, handle: Any, attribute: str, value: Any) -> None:
-        """Send ``value`` only when it changed (a page update is one message per changed element)."""
+    def _set(self, changes: dict[str, Any], key: str, value: Any) -> None:
+        """Put ``value`` in ``changes`` only when it differs from what was sent last."""
         if self._shown.get(key) != value:
             self._shown[key] = value
-            setattr(handle, attribute, value)
+            changes[key] = value
 
-    def _fast_panels(self) -> None:
+    def _fast_panels(self, changes: dict[str, Any]) -> None:
         sample = self.session.hand_device.slot.get()
-        for side, parts in self._hands.items():
+        for side in self.sides:
             if sample is None or not sample.value.valid[SIDES.index(side)]:
                 continue
             ratios = self.session.mappers[side].ratios(sample.value.tips)[SIDES.index(side)]
-            for finger, slider, value in zip(FINGERS, parts["ratios"], ratios, strict=True):
-                if np.isfinite(value):
-                    self._set(f"{side}.{finger}", slider, "value", round(float(value), 2))
+            if np.all(np.isfinite(ratios)):
+                self._set(changes, f"{side}.ratios", [round(float(v), 2) for v in ratios])
 
-    def _slow_panels(self) -> None:
+    def _slow_panels(self, changes: dict[str, Any]) -> None:
         session = self.session
         runner = session.plan_runner
         now = session.clock()
         estop = "**ENGAGED**" if session.estop.engaged else "off"
         loop_hz = _rate(session.tick_start)
-        self._set("status", self._status, "content",
-                  f"**TypeTele** session: loop {loop_hz:.0f} Hz, console {self.update_rate_hz():.0f} Hz, "
-                  f"e-stop {estop}")
-        self._set("plan", self._plan, "content", plan_markdown(runner.plan, runner.index))
+        self._set(changes, "status", f"**TypeTele** session: loop {loop_hz:.0f} Hz, console "
+                                     f"{self.update_rate_hz():.0f} Hz, e-stop {estop}")
+        self._set(changes, "plan", plan_markdown(runner.plan, runner.index))
         key = (id(runner.plan), runner.index)
         if key != self._rank_key and (self._rank_thread is None or not self._rank_thread.is_alive()):
             self._rank_key = key
             self._rank_thread = threading.Thread(target=self._rank, args=(runner.plan, runner.index),
                                                  name="console-rank", daemon=True)
             self._rank_thread.start()
-        for side, parts in self._hands.items():
+        for side in self.sides:
             type_id = runner.type_for(side)
             name = self.library.get(type_id).name if type_id else "none"
-            self._set(f"{side}.type", parts["type"], "content", f"type: **{name}** (`{type_id or '-'}`)")
+            self._set(changes, f"{side}.type", f"type: **{name}** (`{type_id or '-'}`)")
             if type_id and self.thumbnails is not None:
                 image = self.thumbnails.get(type_id, side)
                 if image is not None and self._shown.get(f"{side}.image") != type_id:
                     self._shown[f"{side}.image"] = type_id
-                    parts["image"].image = image
+                    changes[f"{side}.image"] = image
             ranked = [t for t in self._ranked.get(side, []) if t != type_id][:SWITCH_BUTTONS]
-            for k, button in enumerate(parts["buttons"]):
-                label = ranked[k] if k < len(ranked) else "-"
-                self._set(f"{side}.button{k}", button, "label", label)
-        rates = {h.name: self._rate_of(h.name, h.samples, now) for h in session.health()}
-        self._set("health", self._health, "content", health_markdown(session.health(), rates))
+            self._set(changes, f"{side}.buttons", ranked + ["-"] * (SWITCH_BUTTONS - len(ranked)))
+        health = session.health()
+        rates = {h.name: self._rate_of(h.name, h.samples, now) for h in health}
+        self._set(changes, "health", health_markdown(health, rates))
         since = now - session._episode_start if session.recording else None
-        self._set("recording", self._recording, "content",
-                  recording_markdown(session.recording, session.episodes_recorded, since,
-                                     session.recorder is not None))
+        self._set(changes, "recording", recording_markdown(session.recording, session.episodes_recorded, since,
+                                                           session.recorder is not None))
         events = session.events[-EVENT_LINES:]
         start = session.events[0].time if session.events else now
         text = "  \n".join(f"`{e.time - start:6.1f}` {e.kind}: {e.message}" for e in reversed(events))
-        self._set("events", self._events, "content", text or "no events yet")
+        self._set(changes, "events", text or "no events yet")
 
     def _rate_of(self, name: str, samples: int, now: float) -> float:
         """Samples per second of a device over the last second or so."""
@@ -414,6 +387,10 @@ class OperatorConsole:
                 self._shown[f"rate.{name}"] = (samples - last[1]) / (now - last[0])
         return float(self._shown.get(f"rate.{name}", 0.0))
 
+    def ranked(self, side: str) -> list[str]:
+        """The switch buttons' types for ``side``, best first (the current type left out)."""
+        return [t for t in self._shown.get(f"{side}.buttons", []) if t != "-"]
+
     def _rank(self, plan: Any, index: int) -> None:
         """Rank at once by category, then by the helper's embedding (its first ranking loads the model)."""
         from typetele.viewer.ranking import TypeRanker
@@ -422,16 +399,17 @@ class OperatorConsole:
         step = plan.steps[index]
         quick = TypeRanker(self.library, index=False)
         self._ranked = {side: quick.rank(step.description, step.type_for(side), limit=SWITCH_BUTTONS + 1)
-                        for side in self._hands}
+                        for side in self.sides}
         if self.helper is not None:
             try:
                 self._ranked = {side: self.helper.rank(step.description, step.type_for(side), SWITCH_BUTTONS + 1)
-                                for side in self._hands}
+                                for side in self.sides}
             except TypeteleError as exc:
                 self.session.notice("console", f"types ranked by category only: {exc}")
         self.ranking_final.set()
 
-    def _update_cloud(self) -> None:
+    def _new_cloud(self, changes: dict[str, Any]) -> None:
+        """The camera's newest frame, subsampled, when there is one not sent yet (the page makes its points)."""
         device = self.session.camera_device
         if device is None or self.live is None:
             return
@@ -439,10 +417,7 @@ class OperatorConsole:
         if sample is None or self._shown.get("cloud") == sample.seq:
             return
         self._shown["cloud"] = sample.seq
-        points, colors = colored_cloud(sample.value)
-        if len(points):
-            self._cloud.points = points
-            self._cloud.colors = colors
+        changes["cloud"] = subsampled(sample.value)
 
 
 def _rate(starts: Sequence[float], window: int = 100) -> float:
