@@ -7,6 +7,7 @@ The two-process tests (killing the operator process, the command line) are in
 
 from __future__ import annotations
 
+import contextlib
 import time
 from collections.abc import Iterator
 
@@ -303,7 +304,6 @@ def test_the_token_is_checked_by_the_handshake(sim: RealtimeSim, raw_client) -> 
             connect_robot(station.url, token=None)
         with connect_robot(station.url, token=token) as robot:
             assert robot.rig.arms["left"].read_pose() is not None  # type: ignore[union-attr]
-        assert station.stats()["auth_refused"] >= 1
         raw = raw_client(station.url)  # no credentials at all: nothing gets through
         try:
             raw.send("hello", {"client": "intruder", "version": 1})
@@ -311,6 +311,102 @@ def test_the_token_is_checked_by_the_handshake(sim: RealtimeSim, raw_client) -> 
         finally:
             raw.close()
         assert station.stats()["commands"].get("hello") == 1
+
+
+def test_a_client_that_knows_the_stations_public_key_but_not_the_token_is_refused(sim: RealtimeSim) -> None:
+    """Public keys are not secrets: the station admits only the operator key made of the token (ZAP)."""
+    import zmq
+
+    from typetele.station.auth import link_keys
+
+    assert sim.rig is not None
+    with RobotStation(sim.rig, LOOPBACK, token="correct-horse-battery") as station:
+        context = zmq.Context()
+        sock = context.socket(zmq.DEALER)
+        sock.linger = 0
+        public, secret = zmq.curve_keypair()
+        sock.curve_serverkey = link_keys("correct-horse-battery").station_public
+        sock.curve_publickey, sock.curve_secretkey = public, secret
+        try:
+            sock.connect(station.url)
+            sock.send(encode("hello", 1, time.time(), {"client": "intruder", "version": 1}))
+            assert not sock.poll(500), "no answer to a stranger's key"
+            assert station.stats()["auth_refused"] >= 1
+            assert station.stats()["commands"].get("hello") is None
+        finally:
+            sock.close(0)
+            context.term()
+
+
+class _Relay:
+    """A TCP relay that keeps every byte it forwards (both ways): what someone on the wire would see."""
+
+    def __init__(self, target_port: int) -> None:
+        import socket
+        import threading
+
+        self.seen = bytearray()
+        self._lock = threading.Lock()
+        self.listener = socket.create_server(("127.0.0.1", 0))
+        self.port = self.listener.getsockname()[1]
+        self._target = target_port
+        threading.Thread(target=self._accept, daemon=True).start()
+
+    def _accept(self) -> None:
+        import socket
+        import threading
+
+        while True:
+            try:
+                client, _ = self.listener.accept()
+            except OSError:
+                return
+            upstream = socket.create_connection(("127.0.0.1", self._target))
+            for a, b in ((client, upstream), (upstream, client)):
+                threading.Thread(target=self._pump, args=(a, b), daemon=True).start()
+
+    def _pump(self, source, sink) -> None:
+        try:
+            while data := source.recv(65536):
+                with self._lock:
+                    self.seen += data
+                sink.sendall(data)
+        except OSError:
+            pass
+        finally:
+            for sock in (source, sink):
+                with contextlib.suppress(OSError):
+                    sock.close()
+
+    def close(self) -> None:
+        self.listener.close()
+
+
+@pytest.mark.parametrize("token", [None, "correct-horse-battery"])
+def test_with_a_token_nothing_readable_crosses_the_wire(sim: RealtimeSim, token: str | None) -> None:
+    """Commands through a recording relay: in the clear without a token (the check can fail), ciphertext with one."""
+    from typetele.station.transport import parse_endpoint as endpoint_of
+
+    assert sim.rig is not None
+    with RobotStation(sim.rig, LOOPBACK, token=token) as station:
+        relay = _Relay(endpoint_of(station.url).port)
+        try:
+            with connect_robot(f"tcp://127.0.0.1:{relay.port}", token=token,
+                               config=LinkConfig(client="wiretap-test-client")) as robot:
+                arm = robot.rig.arms["left"]
+                for _ in range(5):
+                    arm.send_twist(np.array([0.01, 0.0, 0.0]), np.zeros(3))  # type: ignore[union-attr]
+                    time.sleep(0.01)
+                arm.send_twist(np.zeros(3), np.zeros(3))  # type: ignore[union-attr]
+        finally:
+            relay.close()
+        seen = bytes(relay.seen)
+    assert len(seen) > 500, "the relay carried the link"
+    readable = [word for word in (b"wiretap-test-client", b"hello", b"twist") if word in seen]
+    if token is None:
+        assert readable == [b"wiretap-test-client", b"hello", b"twist"]
+    else:
+        assert readable == [] and token.encode() not in seen and b"CURVE" in seen
 
 
 def test_a_token_to_a_station_without_one_is_a_clear_error(station: RobotStation) -> None:

@@ -50,7 +50,8 @@ def test_a_wrong_token_is_refused_by_another_process() -> None:
         with connect_robot(url, token=token) as robot:
             assert set(robot.rig.arms) == {"left", "right"}  # type: ignore[union-attr]
             stats = robot.station_stats()
-    assert stats["auth_refused"] >= 1  # the wrong token (a client with none fails the handshake before ZAP)
+    # neither stranger got as far as a command (a wrong token's CURVE keys fail the handshake before ZAP)
+    assert stats["commands"].get("hello") == 1, stats
 
 
 @pytest.mark.parametrize(("args", "message"), [

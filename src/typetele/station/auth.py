@@ -1,19 +1,24 @@
-"""Who may connect to a robot station: a shared token, checked by ZeroMQ's own handshake (ZAP, RFC 27).
+"""Who may connect to a robot station, and privacy on the wire: ZeroMQ CURVE keys made from a shared token.
 
-With a token, the station's sockets take the PLAIN mechanism and :class:`TokenAuthenticator`
-answers ZeroMQ's authentication requests: a client whose password is not the token
-never completes the handshake, so it can neither command the robot nor read its
-streams. Without a token the sockets take no mechanism, which :func:`check_bind` allows
-on loopback only. PLAIN authenticates but does not encrypt: off a trusted network, run
-the link through an encrypted tunnel (SSH, WireGuard).
+With a token, both ends derive two CURVE key pairs from it (:func:`link_keys`, scrypt):
+the station's, whose secret half its sockets hold, and the operator's, which
+:class:`TokenAuthenticator` (ZeroMQ's ZAP handler, RFC 27) is the only client key it
+accepts. So a client without the token can neither complete the handshake (it cannot
+know the station's public key, nor hold the operator's secret one) nor read a byte:
+CURVE (RFC 26) encrypts and authenticates every frame, commands and streams alike,
+and the token itself never travels. Without a token the sockets take no mechanism,
+which :func:`check_bind` allows on loopback only.
 """
 
 from __future__ import annotations
 
 import contextlib
+import functools
+import hashlib
 import hmac
 import threading
 from collections import deque
+from dataclasses import dataclass
 from typing import Any
 
 from typetele.station.errors import EndpointError
@@ -23,6 +28,34 @@ ZAP_ENDPOINT = "inproc://zeromq.zap.01"
 ZAP_DOMAIN = b"typetele"
 USERNAME = b"typetele"
 MIN_TOKEN_CHARS = 8
+KEY_SALT = b"typetele link v1 "  # + "station" / "operator": one key pair each
+SCRYPT_COST = 2**14  # scrypt's N: about 30 ms per key on one core, against guessing a short token offline
+
+
+@dataclass(frozen=True)
+class LinkKeys:
+    """The CURVE keys of a token: each a 40-character Z85 string (ZeroMQ's own encoding)."""
+
+    station_public: bytes
+    station_secret: bytes
+    operator_public: bytes
+    operator_secret: bytes
+
+
+def _secret(token: str, role: bytes) -> bytes:
+    import zmq.utils.z85 as z85
+
+    raw = hashlib.scrypt(token.encode(), salt=KEY_SALT + role, n=SCRYPT_COST, r=8, p=1, dklen=32)
+    return z85.encode(raw)
+
+
+@functools.lru_cache(maxsize=8)
+def link_keys(token: str) -> LinkKeys:
+    """The station's and the operator's CURVE key pairs made from ``token`` (the same on every machine)."""
+    import zmq
+
+    station, operator = _secret(token, b"station"), _secret(token, b"operator")
+    return LinkKeys(zmq.curve_public(station), station, zmq.curve_public(operator), operator)
 
 
 def check_token(token: str | None) -> str | None:
@@ -44,26 +77,30 @@ def check_bind(endpoint: Endpoint, token: str | None) -> None:
 
 
 def server_sockets(sockets: list[Any], token: str | None) -> None:
-    """Make ``sockets`` (before they bind) PLAIN servers in the :data:`ZAP_DOMAIN` when there is a token."""
+    """Make ``sockets`` (before they bind) CURVE servers in the :data:`ZAP_DOMAIN` when there is a token."""
     if token is None:
         return
+    keys = link_keys(token)
     for sock in sockets:
         sock.zap_domain = ZAP_DOMAIN
-        sock.plain_server = True
+        sock.curve_server = True
+        sock.curve_secretkey = keys.station_secret
 
 
 def client_socket(sock: Any, token: str | None) -> None:
-    """Give a client socket (before it connects) the token's PLAIN credentials."""
+    """Give a client socket (before it connects) the token's CURVE keys: the station's public, the operator's."""
     if token is not None:
-        sock.plain_username = USERNAME
-        sock.plain_password = token.encode()
+        keys = link_keys(token)
+        sock.curve_serverkey = keys.station_public
+        sock.curve_publickey = keys.operator_public
+        sock.curve_secretkey = keys.operator_secret
 
 
 class TokenAuthenticator:
-    """A ZAP handler thread: accepts PLAIN handshakes whose password is the token, refuses the rest.
+    """A ZAP handler thread: accepts CURVE handshakes of the token's operator key, refuses the rest.
 
-    Start it before the server sockets bind (libzmq refuses PLAIN handshakes when no
-    handler answers). ``refused`` counts refusals; ``refusals`` keeps the newest peer
+    Start it before the server sockets bind (libzmq refuses handshakes in a ZAP domain when
+    no handler answers). ``refused`` counts refusals; ``refusals`` keeps the newest peer
     addresses.
 
     Args:
@@ -72,8 +109,10 @@ class TokenAuthenticator:
     """
 
     def __init__(self, context: Any, token: str) -> None:
+        import zmq.utils.z85 as z85
+
         self.context = context
-        self._token = token.encode()
+        self._operator_key = z85.decode(link_keys(token).operator_public)  # ZAP gives the key as 32 bytes
         self._stop = threading.Event()
         self._thread: threading.Thread | None = None
         self._ready = threading.Event()
@@ -126,11 +165,11 @@ class TokenAuthenticator:
         if len(request) < 6 or request[0] != b"1.0":
             return [b"1.0", request[1] if len(request) > 1 else b"", b"500", b"bad ZAP request", b"", b""]
         request_id, address, mechanism, credentials = request[1], request[3], request[5], request[6:]
-        ok = (mechanism == b"PLAIN" and len(credentials) == 2 and credentials[0] == USERNAME
-              and hmac.compare_digest(credentials[1], self._token))
+        ok = (mechanism == b"CURVE" and len(credentials) == 1
+              and hmac.compare_digest(credentials[0], self._operator_key))
         if ok:
             self.accepted += 1
             return [b"1.0", request_id, b"200", b"OK", USERNAME, b""]
         self.refused += 1
         self.refusals.append(address.decode(errors="replace"))
-        return [b"1.0", request_id, b"400", b"wrong token", b"", b""]
+        return [b"1.0", request_id, b"400", b"not the operator key of the token", b"", b""]

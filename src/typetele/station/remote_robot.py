@@ -199,13 +199,16 @@ class RemoteRobot:
                 event = recv_monitor_message(monitor)["event"]
                 if event == zmq.EVENT_HANDSHAKE_SUCCEEDED:
                     break
-                if event == zmq.EVENT_HANDSHAKE_FAILED_AUTH:
-                    raise LinkAuthError(f"the robot station at {self.url} refused the token")
-                if event in (zmq.EVENT_HANDSHAKE_FAILED_PROTOCOL, zmq.EVENT_HANDSHAKE_FAILED_NO_DETAIL):
-                    raise LinkAuthError(
-                        f"the robot station at {self.url} " + ("takes no token (drop --token)" if self.token else
-                                                               "needs a token (--token or TYPETELE_LINK_TOKEN)")
-                        + " or does not speak this protocol")
+                failed = (zmq.EVENT_HANDSHAKE_FAILED_AUTH, zmq.EVENT_HANDSHAKE_FAILED_PROTOCOL,
+                          zmq.EVENT_HANDSHAKE_FAILED_NO_DETAIL)
+                if event in failed and self.token and self._station_takes_no_token():
+                    raise LinkAuthError(f"the robot station at {self.url} takes no token (drop --token)")
+                if event in failed and self.token:  # CURVE keys of another token
+                    raise LinkAuthError(f"the robot station at {self.url} refused the token (use the token the "
+                                        "station was started with)")
+                if event in failed:
+                    raise LinkAuthError(f"the robot station at {self.url} needs a token (--token or "
+                                        "TYPETELE_LINK_TOKEN) or does not speak this protocol")
         finally:
             self._dealer.disable_monitor()
             monitor.close(0)
@@ -225,6 +228,27 @@ class RemoteRobot:
                 return reply
             if reply.kind == "refused":
                 raise LinkError(f"the robot station at {self.url} refused this operator: {reply.fields['reason']}")
+
+    def _station_takes_no_token(self, timeout_s: float = 1.0) -> bool:
+        """Whether a handshake without any key succeeds (a station started without a token)."""
+        import zmq
+        from zmq.utils.monitor import recv_monitor_message
+
+        probe = self._context.socket(zmq.DEALER)
+        probe.linger = 0
+        probe.ipv6 = self.endpoint.ipv6
+        monitor = probe.get_monitor_socket(zmq.EVENT_HANDSHAKE_SUCCEEDED | zmq.EVENT_HANDSHAKE_FAILED_AUTH
+                                           | zmq.EVENT_HANDSHAKE_FAILED_PROTOCOL
+                                           | zmq.EVENT_HANDSHAKE_FAILED_NO_DETAIL)
+        try:
+            probe.connect(self.url)
+            if not monitor.poll(int(timeout_s * 1000)):
+                return False
+            return bool(recv_monitor_message(monitor)["event"] == zmq.EVENT_HANDSHAKE_SUCCEEDED)
+        finally:
+            probe.disable_monitor()
+            monitor.close(0)
+            probe.close(0)
 
     def _welcome(self, welcome: Message) -> None:
         f, a = welcome.fields, welcome.arrays
