@@ -120,6 +120,29 @@ def test_pointnet_ignores_point_order_and_has_no_normalisation_layers() -> None:
     assert not any(isinstance(m, norms) for m in encoder.modules())
 
 
+def test_pointnet_computes_ipd3s_convolutions_and_their_gradients() -> None:
+    """The GEMM form equals iDP3's written out with its 1x1 convolutions, concatenations and maxes."""
+    torch.manual_seed(1)
+    net = MultiStagePointNet(hidden=16, out=12, stages=3)
+    points = torch.rand(4, 50, 3, requires_grad=True)
+
+    def by_convolutions(p: torch.Tensor) -> torch.Tensor:
+        x = torch.relu(net.lift(p.transpose(1, 2)))
+        outputs = []
+        for local, mix in zip(net.local, net.mix, strict=True):
+            x = torch.relu(local(x))
+            x = torch.relu(mix(torch.cat([x, x.amax(dim=-1, keepdim=True).expand_as(x)], dim=1)))
+            outputs.append(x)
+        return net.head(torch.cat(outputs, dim=1)).amax(dim=-1)
+
+    want = by_convolutions(points)
+    got = net(points)
+    torch.testing.assert_close(got, want, atol=1e-5, rtol=1e-5)
+    (want_grad,) = torch.autograd.grad(want.square().sum(), net.mix[1].weight)
+    (got_grad,) = torch.autograd.grad(got.square().sum(), net.mix[1].weight)
+    torch.testing.assert_close(got_grad, want_grad, atol=1e-5, rtol=1e-4)
+
+
 def test_unet_shapes_film_and_horizon_check() -> None:
     torch.manual_seed(0)
     unet = ConditionalUnet1D(44, 10, step_embed_dim=16, down_dims=(16, 32, 64))

@@ -10,6 +10,7 @@ go through a last 1x1 convolution and a max over the points: one ``out``-d vecto
 from __future__ import annotations
 
 import torch
+import torch.nn.functional as F
 from torch import nn
 
 
@@ -25,14 +26,21 @@ class MultiStagePointNet(nn.Module):
         self.out_dim = out
 
     def forward(self, points: torch.Tensor) -> torch.Tensor:
-        x = torch.relu(self.lift(points.transpose(1, 2)))  # (B, hidden, N)
-        stage_outputs = []
-        for local, mix in zip(self.local, self.mix, strict=True):
-            x = torch.relu(local(x))
-            pooled = x.amax(dim=-1, keepdim=True).expand_as(x)
-            x = torch.relu(mix(torch.cat([x, pooled], dim=1)))
-            stage_outputs.append(x)
-        return self.head(torch.cat(stage_outputs, dim=1)).amax(dim=-1)
+        # Each 1x1 convolution is applied as a matrix product on (B, N, C) points (one large GEMM, about twice
+        # as fast on a CPU as the convolution), with the convolutions' own weights. Two identities save the
+        # rest: the mix of [x, max] is W_x x + W_max max (the max's product is per cloud, not per point), and
+        # the head of the concatenated stages is the sum of each stage's product with its slice of weights.
+        hidden = self.lift.out_channels
+        x = torch.relu(F.linear(points, self.lift.weight[..., 0], self.lift.bias))  # (B, N, hidden)
+        head = self.head.weight[..., 0]
+        features = self.head.bias
+        for k, (local, mix) in enumerate(zip(self.local, self.mix, strict=True)):
+            x = torch.relu(F.linear(x, local.weight[..., 0], local.bias))
+            pooled = x.amax(dim=1, keepdim=True)  # (B, 1, hidden)
+            weight = mix.weight[..., 0]
+            x = torch.relu(F.linear(x, weight[:, :hidden], mix.bias) + F.linear(pooled, weight[:, hidden:]))
+            features = features + F.linear(x, head[:, k * hidden:(k + 1) * hidden])
+        return features.amax(dim=1)
 
 
 def state_mlp(state_dim: int, sizes: tuple[int, ...]) -> nn.Sequential:
