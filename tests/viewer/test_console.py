@@ -108,8 +108,10 @@ def test_end_session_ends_the_run(running):
     assert running["summary"].console_url == console.url
 
 
-def test_a_dead_page_process_is_reported_and_the_session_goes_on():
-    """SIGKILL the page's process mid-session: one clear notice, the robot keeps its loop, the end is clean."""
+@pytest.mark.parametrize("signal_name", ["SIGKILL", "SIGSTOP"])
+def test_a_dead_or_hung_page_process_never_holds_up_the_session(signal_name):
+    """SIGKILL the page's process mid-session (a clear notice), or freeze it with SIGSTOP: the control loop goes on,
+    and the session still ends cleanly (a page process that stopped reading is terminated, then killed)."""
     import os
     import signal
 
@@ -126,17 +128,20 @@ def test_a_dead_page_process_is_reported_and_the_session_goes_on():
     thread.start()
     assert ready.wait(180), "the session did not start"
     session, console = box["session"], box["console"]
+    process = console._process
     try:
-        os.kill(console._process.pid, signal.SIGKILL)
-        assert _until(lambda: any(e.kind == "console" and "page process ended" in e.message
-                                  for e in session.events)), [e.message for e in session.events]
+        os.kill(process.pid, getattr(signal, signal_name))
+        if signal_name == "SIGKILL":
+            assert _until(lambda: any(e.kind == "console" and "page process ended" in e.message
+                                      for e in session.events)), [e.message for e in session.events]
+            assert console.error is not None
         ticks = len(session.tick_start)
         assert _until(lambda: len(session.tick_start) > ticks + 20), "the control loop goes on"
-        assert console.error is not None
     finally:
         session.request_end("test: after the page died")
         thread.join(60)
     assert box["summary"].end_reason == "test: after the page died"
+    assert process.poll() is not None, "the page's process is gone"
 
 
 # ---------------------------------------------------------------------- the panels' text

@@ -185,7 +185,8 @@ class OperatorConsole:
             self._thread = None
         process, self._process = self._process, None
         if process is not None:
-            self._post(None)
+            if not self._post(None, timeout_s=1.0):
+                process.terminate()  # it stopped reading: the update thread is stuck in a send
             end_child(process, timeout_s)
             self._send_conn.close()
             if self._reader is not None:
@@ -212,14 +213,18 @@ class OperatorConsole:
         except queue.Empty:
             raise ConsoleError(f"the console's page did not answer within {timeout_s:.0f} s") from None
 
-    def _post(self, message: Any) -> bool:
-        """Send one message to the page's process; ``False`` when it is gone."""
-        with self._send_lock:
-            try:
-                self._send_conn.send(message)
-                return True
-            except (OSError, ValueError):
-                return False
+    def _post(self, message: Any, timeout_s: float = -1.0) -> bool:
+        """Send one message to the page's process; ``False`` when it is gone (or, with ``timeout_s``, when
+        another send has been stuck that long: a page process that stopped reading)."""
+        if not self._send_lock.acquire(timeout=timeout_s):
+            return False
+        try:
+            self._send_conn.send(message)
+            return True
+        except (OSError, ValueError):
+            return False
+        finally:
+            self._send_lock.release()
 
     def _fail(self, text: str) -> None:
         if self.error is None:
