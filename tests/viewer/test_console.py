@@ -14,9 +14,8 @@ from typetele.teleop.live import LiveConfig, prepare, run_live
 from typetele.viewer.console import colored_cloud, health_markdown, plan_markdown, recording_markdown
 
 
-@pytest.fixture(scope="module")
-def running():
-    """A live session with its console (on a free port) for the whole module; ended at teardown."""
+def _start_session(config: LiveConfig) -> tuple[dict, threading.Thread]:
+    """A live session with its console on a thread: ``box`` gets its session, console and (at the end) summary."""
     box: dict = {}
     ready = threading.Event()
 
@@ -24,11 +23,18 @@ def running():
         box["session"], box["console"] = session, console
         ready.set()
 
-    prepared = prepare(LiveConfig(console_port=0, scene="pick_place", width=320, height=240))
+    prepared = prepare(config)
     thread = threading.Thread(target=lambda: box.setdefault("summary", run_live(
         prepared, log=lambda text: None, on_start=on_start)), daemon=True)
     thread.start()
     assert ready.wait(180), "the session did not start"
+    return box, thread
+
+
+@pytest.fixture(scope="module")
+def running():
+    """A live session with its console (on a free port) for the whole module; ended at teardown."""
+    box, thread = _start_session(LiveConfig(console_port=0, scene="pick_place", width=320, height=240))
     yield box
     box["session"].request_end("test teardown")
     thread.join(60)
@@ -115,18 +121,7 @@ def test_a_dead_or_hung_page_process_never_holds_up_the_session(signal_name):
     import os
     import signal
 
-    box: dict = {}
-    ready = threading.Event()
-
-    def on_start(session, console):
-        box["session"], box["console"] = session, console
-        ready.set()
-
-    prepared = prepare(LiveConfig(console_port=0, scene="none", width=160, height=120))
-    thread = threading.Thread(target=lambda: box.setdefault("summary", run_live(
-        prepared, log=lambda text: None, on_start=on_start)), daemon=True)
-    thread.start()
-    assert ready.wait(180), "the session did not start"
+    box, thread = _start_session(LiveConfig(console_port=0, scene="none", width=160, height=120))
     session, console = box["session"], box["console"]
     process = console._process
     try:
