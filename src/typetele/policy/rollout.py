@@ -248,9 +248,15 @@ def run_rollouts(checkpoint: Path | str, task: str, seeds: Sequence[int], *, vid
     trained_on = info.meta.get("task")
     if trained_on and trained_on != task:
         say(f"warning: {checkpoint} was trained on {trained_on!r} demonstrations, rolled out on {task!r}")
+    from threadpoolctl import threadpool_limits
+
     rig = SimPolicyRig(task, info.meta["observation"], float(info.meta["fps"]))
     runner = ChunkRunner(model, device=device)
     results: list[RolloutResult] = []
+    # numpy's BLAS threads busy-wait after each of the simulation's small products and take the cores from
+    # torch's inference (182 ms a chunk with them, 97 ms without, on two cores); the products are too small to
+    # gain from them
+    limits = threadpool_limits(limits=1, user_api="blas")
     try:
         for seed in seeds:
             video = None if video_dir is None else Path(video_dir) / f"{task}_seed{seed:04d}.mp4"
@@ -260,6 +266,7 @@ def run_rollouts(checkpoint: Path | str, task: str, seeds: Sequence[int], *, vid
                 f"simulated ({result.wall_s:.1f} s wall, {result.inferences} inferences of "
                 f"{1000 * result.inference_s:.0f} ms)")
     finally:
+        limits.restore_original_limits()
         rig.close()
     times = runner.inference_s
     return {"task": task, "checkpoint": str(checkpoint), "successes": sum(r.success for r in results),
