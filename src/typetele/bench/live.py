@@ -10,7 +10,12 @@ clock) and measures, over ``seconds`` after a warm-up:
   and the controller alone;
 - ``tick_ms``: one session-loop tick (commands, wrists, hands, health, physics);
 - ``period_jitter_ms``: how far each tick's start is from one period after the last;
-- ``console_hz`` and ``console_update_ms``: page refreshes per second and their cost.
+- ``console_hz`` and ``console_update_ms``: page refreshes per second and their wall time in the
+  session's process; ``console_update_cpu_ms`` the CPU time the update thread took for each
+  (what the update holds of the session process; the page is served from a process of its own).
+
+The window starts once the console's ranking is final (the helper process has loaded its
+embedding model, a few seconds of one core) and ``warmup_s`` later: a steady session.
 
 Modes: ``none`` (no console, no camera), ``console`` (the console serving, with the
 camera drawing its point cloud, no page open) and ``browser`` (the same with the page
@@ -56,6 +61,8 @@ def run_mode(mode: str, *, seconds: float, warmup_s: float, log: Any) -> dict[st
     def measure(session: Any, console: Any) -> None:
         def work() -> None:
             try:
+                if console is not None and not console.ranking_final.wait(120):
+                    raise TimeoutError("the console's type ranking did not finish within 120 s")
                 time.sleep(warmup_s)
                 if mode == "browser":
                     from typetele.viewer.browser import console_page
