@@ -200,12 +200,19 @@ def _sample(robot: Any, side: int, span: float = 0.1) -> tuple[np.ndarray, float
 
 
 def run_link_bench(*, commands: int = 2000, rate_hz: float = 200.0, kills: int = 3, watchdog_s: float = 0.2,
-                   speed: float = 0.1) -> dict[str, Any]:
-    """Latency on loopback, then ``kills`` operator processes killed mid-motion; the figures."""
-    result: dict[str, Any] = {"watchdog_ms": watchdog_s * 1e3}
-    with station_process(watchdog_s=watchdog_s) as (_, url):
-        result.update(measure_latency(url, commands=commands, rate_hz=rate_hz))
-        runs = [observe_kill(url, speed=speed) for _ in range(kills)]
+                   speed: float = 0.1, encrypted: bool = False) -> dict[str, Any]:
+    """Latency on loopback, then ``kills`` operator processes killed mid-motion; the figures.
+
+    ``encrypted``: the station and every operator take a (fresh) token, so the link runs CURVE as it does
+    off loopback.
+    """
+    import secrets
+
+    token = secrets.token_urlsafe(24) if encrypted else None
+    result: dict[str, Any] = {"watchdog_ms": watchdog_s * 1e3, "encrypted": encrypted}
+    with station_process(watchdog_s=watchdog_s, token=token) as (_, url):
+        result.update(measure_latency(url, commands=commands, rate_hz=rate_hz, token=token))
+        runs = [observe_kill(url, speed=speed, token=token) for _ in range(kills)]
     rest = [r["kill_to_rest_ms"] for r in runs]
     result.update({
         "kills": kills,

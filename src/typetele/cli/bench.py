@@ -221,6 +221,7 @@ def link(
     rate_hz: float = typer.Option(200.0, "--rate", callback=positive, help="Commands per second."),
     kills: int = typer.Option(3, min=1, max=50, help="Operator processes to kill mid-motion."),
     watchdog: float = typer.Option(0.2, "--watchdog", callback=positive, help="The station's watchdog, s."),
+    encrypted: bool = typer.Option(False, "--encrypted", help="With a token: CURVE-encrypted, as off loopback."),
     json_output: bool = typer.Option(False, "--json", help="End with one JSON line of the figures."),
 ) -> None:
     """Operator-to-robot latency p50/p99 on loopback (two processes) and link loss (SIGKILL) to arms at rest."""
@@ -230,7 +231,7 @@ def link(
     from typetele.cli.station_cmds import GIL_SWITCH_INTERVAL_S
 
     sys.setswitchinterval(GIL_SWITCH_INTERVAL_S)
-    result = run_link_bench(commands=commands, rate_hz=rate_hz, kills=kills, watchdog_s=watchdog)
+    result = run_link_bench(commands=commands, rate_hz=rate_hz, kills=kills, watchdog_s=watchdog, encrypted=encrypted)
     _report(result, json_output, number_format=".3f")
 
 
