@@ -16,9 +16,7 @@ from multiprocessing.connection import Connection
 
 def spawn_child(module: str) -> tuple[subprocess.Popen[bytes], Connection, Connection]:
     """Start ``module``; the process, the connection to send it requests and the one to read its answers."""
-    import typetele
-
-    package_root = os.path.dirname(os.path.dirname(os.path.abspath(typetele.__file__)))
+    package_root = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))  # above typetele/
     env = {**os.environ, "PYTHONPATH": os.pathsep.join(p for p in (package_root, os.environ.get("PYTHONPATH")) if p)}
     to_child_r, to_child_w = os.pipe()
     to_parent_r, to_parent_w = os.pipe()
