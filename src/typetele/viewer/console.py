@@ -130,7 +130,7 @@ class OperatorConsole:
         self._ranked: dict[str, list[str]] = {}
         self._rank_key: tuple[Any, ...] | None = None
         self.ranking_final = threading.Event()  # set once the current step's ranking is the embedding's
-        self._sent_poses: dict[int, npt.NDArray[np.float64]] = {}
+        self._sent_poses: npt.NDArray[np.float64] | None = None  # (nbody, 7) pos + wxyz as last sent
         self._rates: dict[str, tuple[float, int]] = {}
         self.error: BaseException | None = None
 
@@ -323,13 +323,14 @@ class OperatorConsole:
             return {}
         pos, quat = self.live.body_poses()
         poses = np.concatenate([pos, quat], axis=1)
-        moved = {}
-        for body, pose in enumerate(poses):
-            last = self._sent_poses.get(body)
-            if last is None or np.abs(pose - last).max() > POSE_TOLERANCE:
-                moved[body] = (pos[body], quat[body])
-                self._sent_poses[body] = pose
-        return moved
+        sent = self._sent_poses
+        moved = (np.arange(len(poses)) if sent is None
+                 else np.flatnonzero(np.abs(poses - sent).max(axis=1) > POSE_TOLERANCE))
+        if sent is None:
+            self._sent_poses = poses
+        else:
+            sent[moved] = poses[moved]
+        return {int(body): (pos[body], quat[body]) for body in moved}
 
     def _set(self, changes: dict[str, Any], key: str, value: Any) -> None:
         """Put ``value`` in ``changes`` only when it differs from what was sent last."""
@@ -391,10 +392,6 @@ class OperatorConsole:
             if last is not None:
                 self._shown[f"rate.{name}"] = (samples - last[1]) / (now - last[0])
         return float(self._shown.get(f"rate.{name}", 0.0))
-
-    def ranked(self, side: str) -> list[str]:
-        """The switch buttons' types for ``side``, best first (the current type left out)."""
-        return [t for t in self._shown.get(f"{side}.buttons", []) if t != "-"]
 
     def _rank(self, plan: Any, index: int) -> None:
         """Rank at once by category, then by the helper's embedding (its first ranking loads the model)."""
