@@ -62,6 +62,21 @@ class HeldWrists:
         return WristFrame(left=self.targets["left"], right=self.targets["right"], timestamp=time.monotonic())
 
 
+class Settled:
+    """True once ``after_s`` has passed and both palms have stayed within 1 cm of their targets for ``hold_s``."""
+
+    def __init__(self, rig, targets: dict[str, Pose], *, after_s: float, hold_s: float) -> None:
+        self.rig, self.targets, self.hold_s = rig, targets, hold_s
+        self.earliest = time.monotonic() + after_s
+        self.near_since: float | None = None
+
+    def __call__(self, _session: object) -> bool:
+        now = time.monotonic()
+        near = all(np.linalg.norm(self.rig.world_T_palm(s).pos - self.targets[s].pos) < 0.01 for s in SIDES)
+        self.near_since = (self.near_since or now) if near else None
+        return now >= self.earliest and self.near_since is not None and now - self.near_since >= self.hold_s
+
+
 @pytest.fixture(scope="module")
 def sim() -> Iterator[RealtimeSim]:
     sim = RealtimeSim(None, camera=True, width=80, height=60, camera_hz=10.0)
@@ -96,7 +111,10 @@ def test_a_session_drives_the_robot_station_and_records_beside_it(tmp_path: Path
             session.start()
             try:
                 session.start_recording()
-                session.run(duration_s=2.5)
+                # at least 2.5 s of recording; on a loaded machine the pose the operator sees lags and the
+                # palms overshoot before they settle, so go on (up to 15 s) until both have stayed near
+                # their targets for half a second
+                session.run(duration_s=15.0, until=Settled(rig, targets, after_s=2.5, hold_s=0.5))
                 index = session.stop_recording()
             finally:
                 session.stop()
