@@ -129,14 +129,16 @@ def test_shipped_postures_are_what_the_transfer_computes(library: TypeLibrary) -
             assert np.abs(stored.stretch - result.stretch.q).max() < 2e-3
 
 
-def test_power_sphere_closes_the_thumb_against_two_fingers_on_its_ball_on_each_hand(library: TypeLibrary) -> None:
+def test_power_sphere_holds_its_ball_with_the_thumb_opposing_on_every_hand(library: TypeLibrary) -> None:
+    """What the grasp is for: the shipped contract holds the ball whatever gravity does, the thumb on it."""
+    from typetele.library.hold_test import hold_tests_of_role
+
     kind = library.get("power_sphere_grasp")
-    for hand_name in ("allegro_right", "shadow_left", "inspire_right"):
-        (result,) = transfer_type(kind, HandTransfer(hand_name), library.vectors)
-        touching = result.touching[0]
-        assert "thumb" in touching and len(touching) >= 3, (hand_name, touching)
-    (shadow,) = transfer_type(kind, HandTransfer("shadow_right"), library.vectors)
-    assert shadow.not_touching[0] == []  # five fingers on the ball
+    for hand_name in SHIPPED:
+        (held,) = hold_tests_of_role(kind, "hand", hand_name, library.vectors)
+        assert held.ok, (hand_name, held.problems)
+        fingers = held.touching["ball"]
+        assert "thumb" in fingers and len([f for f in fingers if f not in ("thumb", "palm")]) >= 1, (hand_name, fingers)
 
 
 def test_ik_residuals_are_small_for_most_postures(library: TypeLibrary) -> None:
@@ -166,12 +168,28 @@ def test_transfer_command_writes_postures_into_a_copy(tmp_path) -> None:
         (tmp_path / f"{name}.json").write_text(json.dumps(data))
     result = runner.invoke(app, ["library", "transfer", "--to", "allegro", "--dir", str(tmp_path), "--json"])
     assert result.exit_code == 0, result.output
-    report = json.loads(result.output)
+    report = json.loads(result.stdout)  # progress goes to stderr
     assert report["hands"] == ["allegro_right", "allegro_left"]
     assert {r["type"] for r in report["roles"]} == {"tip_pinch", "power_sphere_grasp"}
     assert all(r["written"] and not r["self_collisions"] for r in report["roles"])
+    for row in report["roles"]:  # each role was judged by its tests and fitted, never made worse
+        assert row["fit"]["candidate"] and row["fit"]["tried"] >= 1
+        assert len(row["fit"]["problems"]) <= len(row["fit"]["problems_before"])
+    assert "test problems" in result.stderr
     written = TypeLibrary.load([tmp_path], include_builtin=False)
     assert set(written.get("tip_pinch").hands) == {"leap_right", "leap_left", "allegro_right", "allegro_left"}
+
+
+def test_transfer_command_without_the_fit_writes_the_geometric_postures(tmp_path, library: TypeLibrary) -> None:
+    shutil.copy(BUILTIN_DIR / "tip_pinch.json", tmp_path)
+    result = runner.invoke(app, ["library", "transfer", "--to", "inspire_left", "--dir", str(tmp_path), "--json",
+                                 "--no-fit"])
+    assert result.exit_code == 0, result.output
+    (row,) = json.loads(result.stdout)["roles"]
+    assert row["fit"] is None
+    (geometric,) = transfer_type(library.get("tip_pinch"), HandTransfer("inspire_left"), library.vectors, fit=False)
+    written = TypeLibrary.load([tmp_path], include_builtin=False).vectors("tip_pinch", "inspire_left")
+    assert np.abs(written.contract - geometric.contract.q).max() < 2e-4
 
 
 def test_transfer_command_refuses_an_unknown_hand(tmp_path) -> None:

@@ -8,6 +8,7 @@ import typer
 
 from typetele.cli.common import (
     console,
+    err_console,
     file_path,
     folder_path,
     known_hand,
@@ -430,6 +431,16 @@ def _transfer_hands(value: str) -> list[str]:
     return family
 
 
+def _transfer_outcome(result) -> str:  # type: ignore[no-untyped-def]
+    """One line of progress for a transferred role."""
+    if result.self_collisions:
+        return "self-collides, not written"
+    if result.fit is None:
+        return "written"
+    fit = result.fit
+    return f"written, {len(fit.problems_before)} -> {len(fit.problems)} test problems ({fit.candidate})"
+
+
 @app.command("transfer")
 @wrap_errors
 def transfer(
@@ -439,12 +450,19 @@ def transfer(
         None, "--dir", callback=folder_path, help="Folder of type files to rewrite (default: the built-in library)."
     ),
     json_output: bool = typer.Option(False, "--json", help="Print one JSON report instead of a table."),
+    fit: bool = typer.Option(
+        True, "--fit/--no-fit", help="Fit each contract in physics until the type's tests pass (see below)."
+    ),
 ) -> None:
     """Derive each type's postures for another hand from its LEAP design and write them into the type files.
 
     LEAP fingertip targets are mapped through both hands' knuckle frames and finger lengths, solved
     on the target hand (mimic joints follow their leaders), then checked for self-collision along the
-    stretch-to-contract path. Roles that still self-collide are reported and not written (exit code 2).
+    stretch-to-contract path. With --fit (the default) each role is then judged by the type's own tests
+    (static checks, hold tests, function test); when it fails, the fingers meant for its objects close
+    onto them from the stretch posture, stop at first touch and press on step by step, and the candidate
+    with the fewest problems is kept. Roles that still self-collide are reported and not written (exit
+    code 2).
     """
     import json
 
@@ -467,7 +485,7 @@ def transfer(
         transfer_to = HandTransfer(hand_name)
         for type_id in chosen:
             kind = library.get(type_id)
-            results = transfer_type(kind, transfer_to, library.vectors)
+            results = transfer_type(kind, transfer_to, library.vectors, fit=fit)
             clean = [r for r in results if not r.self_collisions]
             failed += len(results) - len(clean)
             path = Path(kind.source)
@@ -487,7 +505,16 @@ def transfer(
                         "contract_design_offset_mm": round(max(r.contract.design_offsets.values()) * 1000, 2),
                         "self_collisions": r.self_collisions,
                         "not_touching": {str(k): v for k, v in r.not_touching.items() if v},
+                        "fit": None if r.fit is None else {
+                            "candidate": r.fit.candidate,  # type: ignore[attr-defined]
+                            "tried": r.fit.tried,  # type: ignore[attr-defined]
+                            "problems_before": r.fit.problems_before,  # type: ignore[attr-defined]
+                            "problems": r.fit.problems,  # type: ignore[attr-defined]
+                        },
                     }
+                )
+                err_console.print(
+                    f"{r.hand} {r.type_id}/{r.role}: {_transfer_outcome(r)}", highlight=False, soft_wrap=True
                 )
     if json_output:
         print_json({"hands": hands, "roles": rows, "self_colliding": failed})

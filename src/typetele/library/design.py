@@ -258,7 +258,7 @@ def _reach(
     return closure
 
 
-def _close_finger(
+def close_finger(
     scene: PostureScene,
     finger: str,
     start: FloatArray,
@@ -307,10 +307,10 @@ def _close_finger(
                 if c.dist >= -depth_limit[obj]:
                     continue
                 body = b2 if c.geom1 in objects else b1
-                hit_bodies.add(body)
+                hit_bodies.add(scene.jointed_body(body))
                 object_hit = object_hit or (body in own and depth_limit[obj] <= CONTACT_DEPTH)
             elif c.geom1 not in objects and (b1 in own) != (b2 in own):  # finger on another finger
-                hit_bodies.add(b1 if b1 in own else b2)
+                hit_bodies.add(scene.jointed_body(b1 if b1 in own else b2))
         hits = [k for k, body in enumerate(joint_body) if body in hit_bodies and moving[k]]
         if hits:
             last = max(hits)
@@ -355,7 +355,7 @@ def design_role(hand_name: str, recipe: RoleRecipe) -> DesignResult:
             end = contract.copy()
             end[idx] = closure[idx]
             travels = [o.travel for o in objects]
-            contract[idx], fractions[finger] = _close_finger(scene, finger, start, end, recipe.squeeze, travels)
+            contract[idx], fractions[finger] = close_finger(scene, finger, start, end, recipe.squeeze, travels)
         else:
             contract[idx], fractions[finger] = closure[idx], 1.0
     contract = hand.clip(contract)

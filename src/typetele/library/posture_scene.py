@@ -123,9 +123,20 @@ class PostureScene:
         return best
 
     def finger_bodies(self, finger: str) -> set[int]:
-        """Body ids of the links moved by ``finger``'s joints."""
+        """Body ids of the links moved by ``finger``'s joints, with the jointless bodies welded to them
+        (an Allegro fingertip is a body of its own, fixed to the distal link)."""
         joints = self.hand.finger_joints[finger]
-        return {int(self.model.jnt_bodyid[j]) for j in joints}
+        bodies = {int(self.model.jnt_bodyid[j]) for j in joints}
+        for b in range(1, self.model.nbody):  # a parent's id is below its children's
+            if self.model.body_jntnum[b] == 0 and int(self.model.body_parentid[b]) in bodies:
+                bodies.add(b)
+        return bodies
+
+    def jointed_body(self, body: int) -> int:
+        """``body`` itself if a joint moves it, else its nearest ancestor that has one (0: the world)."""
+        while body > 0 and self.model.body_jntnum[body] == 0:
+            body = int(self.model.body_parentid[body])
+        return body
 
 
 def build_posture_scene(

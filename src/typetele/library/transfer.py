@@ -356,6 +356,7 @@ class RoleTransfer:
     self_collisions: list[str] = field(default_factory=list)
     touching: dict[int, list[str]] = field(default_factory=dict)
     not_touching: dict[int, list[str]] = field(default_factory=dict)
+    fit: object | None = None  # the :class:`~typetele.library.transfer_fit.FitResult`, when fitted in physics
 
     @property
     def max_residual(self) -> float:
@@ -463,8 +464,14 @@ def _touch_report(transfer: HandTransfer, result: RoleTransfer, role) -> None:  
         result.not_touching[k] = sorted(set(meant) - set(touching))
 
 
-def transfer_role(kind, role: str, transfer: HandTransfer, vectors) -> RoleTransfer:  # type: ignore[no-untyped-def]
-    """Transfer one role of ``kind``; ``vectors`` is ``TypeLibrary.vectors``."""
+def _fitted_posture(transfer: HandTransfer, q: FloatArray) -> TransferredPosture:
+    """A posture the physics fit chose: its own fingertips are its targets."""
+    return TransferredPosture(q=q, targets=transfer.ik.tips(q), residuals=dict.fromkeys(transfer.target.fingers, 0.0))
+
+
+def transfer_role(kind, role: str, transfer: HandTransfer, vectors, *, fit: bool = True) -> RoleTransfer:  # type: ignore[no-untyped-def]
+    """Transfer one role of ``kind``; ``vectors`` is ``TypeLibrary.vectors``. With ``fit``, the postures
+    are then fitted in physics (:func:`~typetele.library.transfer_fit.fit_contract`)."""
     from typetele.library.checks import check_postures
 
     v = vectors(kind.id, transfer.source.name, role)
@@ -490,6 +497,19 @@ def transfer_role(kind, role: str, transfer: HandTransfer, vectors) -> RoleTrans
     if not report.self_collisions:
         contract = _close_onto_objects(transfer, chosen, stretch, contract)
         report = check_postures(transfer.target.name, stretch.q, contract.q, (), chosen.finger_roles)
+    from typetele.library.transfer_fit import GEOMETRIC, as_stored, fit_contract
+
+    # judged as the type file will store them (0.1 mrad): a rounded overlap is still an overlap
+    stretch = dataclasses.replace(stretch, q=as_stored(transfer.target, stretch.q))
+    contract = dataclasses.replace(contract, q=as_stored(transfer.target, contract.q))
+    report = check_postures(transfer.target.name, stretch.q, contract.q, (), chosen.finger_roles)
+    fitted = None
+    if fit and not report.self_collisions:
+        fitted = fit_contract(kind, role, transfer, stretch.q, contract.q)
+        if fitted.candidate != GEOMETRIC:
+            stretch = _fitted_posture(transfer, fitted.stretch)
+            contract = _fitted_posture(transfer, fitted.q)
+            report = check_postures(transfer.target.name, stretch.q, contract.q, (), chosen.finger_roles)
     reached = transfer.ik.tips(contract.q)
     contract = dataclasses.replace(
         contract,
@@ -498,7 +518,7 @@ def transfer_role(kind, role: str, transfer: HandTransfer, vectors) -> RoleTrans
         },
     )
     stretch = dataclasses.replace(stretch, design_offsets=dict(stretch.residuals))
-    result = RoleTransfer(kind.id, role, transfer.target.name, stretch, contract)
+    result = RoleTransfer(kind.id, role, transfer.target.name, stretch, contract, fit=fitted)
     result.self_collisions = [
         f"r={r:.1f} {b1}/{b2} {depth * 1000:.1f} mm" for r, b1, b2, depth in report.self_collisions
     ]
@@ -506,10 +526,10 @@ def transfer_role(kind, role: str, transfer: HandTransfer, vectors) -> RoleTrans
     return result
 
 
-def transfer_type(kind, transfer: HandTransfer, vectors) -> list[RoleTransfer]:  # type: ignore[no-untyped-def]
-    """Every role of ``kind`` that has LEAP postures, transferred to ``transfer.target``."""
+def transfer_type(kind, transfer: HandTransfer, vectors, *, fit: bool = True) -> list[RoleTransfer]:  # type: ignore[no-untyped-def]
+    """Every role of ``kind`` that has LEAP postures, transferred to ``transfer.target`` (and fitted)."""
     return [
-        transfer_role(kind, role, transfer, vectors)
+        transfer_role(kind, role, transfer, vectors, fit=fit)
         for role, chosen in kind.roles.items()
         if transfer.source.name in chosen.postures
     ]

@@ -1,0 +1,183 @@
+"""Fit a transferred contract posture in physics, as the LEAP designer does: close onto the objects until they hold.
+
+The geometric transfer (:mod:`typetele.library.transfer`) lands each fingertip where the LEAP
+design put it, but other fingers are thicker, longer or shaped otherwise: a tip that the LEAP
+hand rested on a ball may sink 2 cm into it on an Allegro, or stop short of it on a Shadow.
+:func:`fit_contract` tries, besides the geometric posture, contract postures made the designer's
+way on the target hand: each finger meant for an object closes from the stretch posture towards
+a closure (the geometric contract, that contract carried further, or its fingertip aimed at the
+object's centre), link by link, stops where it first touches
+(:func:`typetele.library.design.close_finger`), then presses :data:`FIT_SQUEEZES` further.
+Every candidate is judged by the same tests ``typetele library test`` runs (static checks, hold
+tests, function test); the first with no problem is kept, else the one with the fewest, the
+geometric posture winning ties. A candidate that self-collides is never kept.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+from dataclasses import dataclass, field
+
+import numpy as np
+import numpy.typing as npt
+
+from typetele.library.schema import FIXED, ManipulationType
+
+FloatArray = npt.NDArray[np.float64]
+FIT_SQUEEZES = (0.0, 0.05, 0.1, 0.15, 0.2, 0.25, 0.3, 0.4)  # rad pressed past first touch, in turn
+CLOSURE_GAINS = (1.0, 1.6)  # closure = stretch + gain * (geometric contract - stretch), for meant fingers
+STRETCH_OPENINGS = (0.8, 0.6, 0.4)  # stretch = open + f * (stretch - open), tried when the stretch overlaps an object
+GEOMETRIC = "geometric"
+
+
+@dataclass
+class FitResult:
+    """What fitting one role's contract posture on one hand found.
+
+    Attributes:
+        q: (n_joints,) rad, the kept contract posture (couplings exact, within limits).
+        stretch: (n_joints,) rad, the kept stretch posture (the geometric one unless it overlapped an object).
+        candidate: which candidate it is ("geometric", "closed x1.6 +0.10 rad", "aimed +0.05 rad").
+        problems_before: the geometric posture's problems (static checks, holds, function).
+        problems: the kept posture's problems; empty when every test passes.
+        tried: how many candidates were judged.
+    """
+
+    q: FloatArray
+    stretch: FloatArray
+    candidate: str
+    problems_before: list[str] = field(default_factory=list)
+    problems: list[str] = field(default_factory=list)
+    tried: int = 1
+
+
+def role_problems(kind: ManipulationType, role: str, hand_name: str, stretch: FloatArray,
+                  contract: FloatArray) -> list[str]:
+    """Every problem ``typetele library test`` would report for one role on one hand (no pair test)."""
+    from typetele.library.checks import check_role
+    from typetele.library.function_test import function_test
+    from typetele.library.hold_test import hold_test
+
+    problems = list(check_role(kind, role, hand_name, stretch, contract).problems)
+    for hold in kind.roles[role].holds:
+        problems += [f"hold {hold.name}: {p}" for p in hold_test(hand_name, stretch, contract, hold).problems]
+    if kind.function is not None:
+        problems += [f"function: {p}" for p in function_test(kind, hand_name, stretch, contract).problems]
+    return problems
+
+
+def as_stored(hand, q: FloatArray) -> FloatArray:  # type: ignore[no-untyped-def]
+    """``q`` as a type file stores it (0.1 mrad, within the limits): what is judged is what is written."""
+    return np.clip(np.round(q, 4), hand.joint_limits[:, 0], hand.joint_limits[:, 1])
+
+
+def _self_collides(problems: list[str]) -> bool:
+    return any(p.startswith("self-collision") for p in problems)
+
+
+def _meant_fingers(transfer, objects, finger_roles, stretch: FloatArray, contract: FloatArray) -> list[str]:  # type: ignore[no-untyped-def]
+    """Fingers of the target hand meant to touch one of ``objects``: those listed, little with ring,
+    else those the geometric contract moves; never a fixed one."""
+    hand = transfer.target
+    out: list[str] = []
+    for obj in objects:
+        if obj.fingers:
+            names = [f for f in obj.fingers if f in hand.fingers]
+            if "ring" in obj.fingers and "little" in hand.fingers:
+                names.append("little")
+        else:
+            names = [f for f in hand.fingers if np.abs(contract[list(hand.finger_joints[f])]
+                                                       - stretch[list(hand.finger_joints[f])]).max() > 1e-6]
+        out += [f for f in names if f not in out]
+    driver = {f: finger_roles.get(f, finger_roles.get("ring", f) if f == "little" else f) for f in hand.fingers}
+    return [f for f in out if driver[f] != FIXED]
+
+
+def _aimed_closure(transfer, placed, meant: list[str], stretch: FloatArray, contract: FloatArray) -> FloatArray:  # type: ignore[no-untyped-def]
+    """The geometric contract with each meant finger's tip aimed at its object's centre (IK)."""
+    hand = transfer.target
+    targets = transfer.ik.tips(contract).copy()
+    for finger in meant:
+        own = [o for o in placed
+               if not o.fingers or finger in o.fingers or (finger == "little" and "ring" in o.fingers)]
+        if own:
+            targets[hand.fingers.index(finger)] = np.asarray(own[0].pos, dtype=np.float64)
+    aimed = transfer.reach(targets, stretch).q
+    closure = contract.copy()
+    for finger in meant:
+        idx = list(hand.finger_joints[finger])
+        closure[idx] = aimed[idx]
+    return closure
+
+
+def _closed(transfer, scene, placed, meant: list[str], stretch: FloatArray, contract: FloatArray,  # type: ignore[no-untyped-def]
+            closure: FloatArray, squeeze: float) -> FloatArray:
+    """Each meant finger closed from stretch towards ``closure`` until it touches, then ``squeeze`` rad on;
+    the other fingers keep the geometric contract. Couplings are restored afterwards."""
+    from typetele.library.design import close_finger
+
+    hand = transfer.target
+    q = contract.copy()
+    for finger in meant:
+        q[list(hand.finger_joints[finger])] = stretch[list(hand.finger_joints[finger])]
+    travels = [o.travel for o in placed]
+    for finger in sorted(meant, key=lambda f: f == "thumb"):  # long fingers first, the thumb onto them
+        idx = list(hand.finger_joints[finger])
+        end = q.copy()
+        end[idx] = closure[idx]
+        if np.abs(end[idx] - q[idx]).max() < 1e-9:
+            continue
+        q[idx], _ = close_finger(scene, finger, q.copy(), end, squeeze, travels)
+    coupling = transfer.ik.coupling
+    return as_stored(hand, coupling.joints(coupling.free_part(hand.clip(q))))
+
+
+def _candidates(transfer, kind: ManipulationType, role: str, stretch: FloatArray,  # type: ignore[no-untyped-def]
+                contract: FloatArray) -> Iterator[tuple[str, FloatArray]]:
+    from typetele.library.posture_scene import build_posture_scene
+
+    chosen = kind.roles[role]
+    placed = [transfer.object(o) for o in chosen.objects if o.shape != "none"]
+    if not placed:
+        return
+    meant = _meant_fingers(transfer, placed, chosen.finger_roles, stretch, contract)
+    if not meant:
+        return
+    scene = build_posture_scene(transfer.target.name, placed)
+    closures = [(f"closed x{g:g}", transfer.target.clip(stretch + g * (contract - stretch))) for g in CLOSURE_GAINS]
+    closures.append(("aimed", _aimed_closure(transfer, placed, meant, stretch, contract)))
+    for name, closure in closures:
+        for squeeze in FIT_SQUEEZES:
+            yield f"{name} +{squeeze:.2f} rad", _closed(transfer, scene, placed, meant, stretch, contract, closure,
+                                                         squeeze)
+
+
+def _stretches(transfer, stretch: FloatArray, problems: list[str]) -> list[tuple[str, FloatArray]]:  # type: ignore[no-untyped-def]
+    """The geometric stretch, and (when it already overlaps an object) the same opened towards the open hand."""
+    out = [("", stretch)]
+    if any("stretch posture already overlaps" in p for p in problems):
+        coupling = transfer.ik.coupling
+        for f in STRETCH_OPENINGS:
+            opened = transfer.open + f * (stretch - transfer.open)
+            out.append((f"stretch x{f:g}, ", as_stored(transfer.target, coupling.joints(coupling.free_part(opened)))))
+    return out
+
+
+def fit_contract(kind: ManipulationType, role: str, transfer, stretch: FloatArray,  # type: ignore[no-untyped-def]
+                 contract: FloatArray) -> FitResult:
+    """The stretch and contract postures of ``role`` on ``transfer.target`` that pass the most of its tests."""
+    hand_name = transfer.target.name
+    before = role_problems(kind, role, hand_name, stretch, contract)
+    best = FitResult(q=contract, stretch=stretch, candidate=GEOMETRIC, problems_before=before, problems=before)
+    if not before:
+        return best
+    for prefix, open_q in _stretches(transfer, stretch, before):
+        for name, q in _candidates(transfer, kind, role, open_q, contract):
+            best.tried += 1
+            problems = role_problems(kind, role, hand_name, open_q, q)
+            if _self_collides(problems) or len(problems) >= len(best.problems):
+                continue
+            best.q, best.stretch, best.candidate, best.problems = q, open_q, prefix + name, problems
+            if not problems:
+                return best
+    return best

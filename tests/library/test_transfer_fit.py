@@ -1,0 +1,78 @@
+"""The physics fit of transferred postures: close onto the objects until the type's own tests pass."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from typetele.library import TypeLibrary
+from typetele.library.checks import check_postures
+from typetele.library.design import close_finger
+from typetele.library.hold_test import hold_test
+from typetele.library.posture_scene import build_posture_scene
+from typetele.library.transfer import HandTransfer, transfer_type
+from typetele.library.transfer_fit import GEOMETRIC, role_problems
+
+
+def test_an_allegro_fingertip_body_counts_as_part_of_its_finger() -> None:
+    """The Allegro's tips are jointless bodies welded to the distal links; contacts on them are the finger's."""
+    scene = build_posture_scene("allegro_right")
+    names = {scene.model.body(b).name for b in scene.finger_bodies("index")}
+    assert "ff_tip" in names and "mf_tip" not in names and "palm" not in names
+    tip = scene.model.body("ff_tip").id
+    assert scene.model.body(scene.jointed_body(tip)).name != "ff_tip"
+    assert scene.jointed_body(scene.model.body("palm").id) == 0
+
+
+def test_a_closing_allegro_finger_stops_where_its_tip_meets_the_object(library: TypeLibrary) -> None:
+    kind = library.get("thick_cylinder_grasp")
+    transfer = HandTransfer("allegro_right")
+    (geometric,) = transfer_type(kind, transfer, library.vectors, fit=False)
+    placed = [transfer.object(o) for o in kind.roles["hand"].objects]
+    scene = build_posture_scene("allegro_right", placed)
+    stretch = geometric.stretch.q
+    end = stretch.copy()
+    idx = list(transfer.target.finger_joints["thumb"])
+    end[idx] = geometric.contract.q[idx] + 0.6 * (geometric.contract.q[idx] - stretch[idx])  # well past the object
+    closed, _ = close_finger(scene, "thumb", stretch.copy(), end, 0.0, [o.travel for o in placed])
+    q = stretch.copy()
+    q[idx] = closed
+    depth = scene.object_penetration(q, bodies=scene.finger_bodies("thumb"))
+    assert depth < 0.005  # stopped at the surface, not driven 1-2 cm into it
+
+
+def test_the_fit_turns_a_transferred_grasp_that_fails_its_tests_into_one_that_holds(library: TypeLibrary) -> None:
+    kind = library.get("thick_cylinder_grasp")
+    transfer = HandTransfer("allegro_right")
+    (geometric,) = transfer_type(kind, transfer, library.vectors, fit=False)
+    before = role_problems(kind, "hand", "allegro_right", geometric.stretch.q, geometric.contract.q)
+    assert before  # as transferred it slips (or presses too deep): the fit has work to do
+    (fitted,) = transfer_type(kind, transfer, library.vectors)
+    assert fitted.fit is not None and fitted.fit.candidate != GEOMETRIC and fitted.fit.problems == []
+    assert fitted.fit.problems_before == before
+    for hold in kind.roles["hand"].holds:  # the kept posture holds under gravity in all six directions
+        held = hold_test("allegro_right", fitted.stretch.q, fitted.contract.q, hold)
+        assert held.ok and max(held.displacement.values()) < 0.02, held.problems
+    assert not check_postures("allegro_right", fitted.stretch.q, fitted.contract.q, (), {}).self_collisions
+
+
+def test_a_posture_that_already_passes_is_kept_as_transferred(library: TypeLibrary) -> None:
+    kind = library.get("index_poke")
+    transfer = HandTransfer("allegro_right")
+    (geometric,) = transfer_type(kind, transfer, library.vectors, fit=False)
+    (fitted,) = transfer_type(kind, transfer, library.vectors)
+    assert fitted.fit is not None and fitted.fit.candidate == GEOMETRIC and fitted.fit.tried == 1
+    assert np.array_equal(fitted.contract.q, geometric.contract.q)
+
+
+def test_the_fit_never_keeps_a_self_colliding_candidate_and_never_adds_problems(library: TypeLibrary) -> None:
+    transfer = HandTransfer("allegro_left")
+    for type_id in ("hook_grasp", "tripod_pinch"):
+        kind = library.get(type_id)
+        for result in transfer_type(kind, transfer, library.vectors):
+            assert result.fit is not None
+            assert len(result.fit.problems) <= len(result.fit.problems_before)
+            assert not any(p.startswith("self-collision") for p in result.fit.problems) or \
+                result.fit.candidate == GEOMETRIC
+            role = kind.roles[result.role]
+            assert not check_postures("allegro_left", result.stretch.q, result.contract.q, (),
+                                      role.finger_roles).self_collisions
