@@ -506,10 +506,10 @@ def transfer(
                         "self_collisions": r.self_collisions,
                         "not_touching": {str(k): v for k, v in r.not_touching.items() if v},
                         "fit": None if r.fit is None else {
-                            "candidate": r.fit.candidate,  # type: ignore[attr-defined]
-                            "tried": r.fit.tried,  # type: ignore[attr-defined]
-                            "problems_before": r.fit.problems_before,  # type: ignore[attr-defined]
-                            "problems": r.fit.problems,  # type: ignore[attr-defined]
+                            "candidate": r.fit.candidate,
+                            "tried": r.fit.tried,
+                            "problems_before": r.fit.problems_before,
+                            "problems": r.fit.problems,
                         },
                     }
                 )

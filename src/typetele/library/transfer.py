@@ -19,6 +19,7 @@ import dataclasses
 import functools
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import mujoco
 import numpy as np
@@ -27,6 +28,9 @@ import numpy.typing as npt
 from typetele.errors import KinematicsError, UnknownNameError
 from typetele.robots.fingers import Finger, Side
 from typetele.robots.hands import HANDS, HandModel, load_hand
+
+if TYPE_CHECKING:
+    from typetele.library.transfer_fit import FitResult
 
 FloatArray = npt.NDArray[np.float64]
 
@@ -356,20 +360,21 @@ class RoleTransfer:
     self_collisions: list[str] = field(default_factory=list)
     touching: dict[int, list[str]] = field(default_factory=dict)
     not_touching: dict[int, list[str]] = field(default_factory=dict)
-    fit: object | None = None  # the :class:`~typetele.library.transfer_fit.FitResult`, when fitted in physics
+    fit: FitResult | None = None  # when fitted in physics
 
     @property
     def max_residual(self) -> float:
         return max(max(self.stretch.residuals.values()), max(self.contract.residuals.values()))
 
 
+def as_stored(hand: HandModel, q: FloatArray) -> FloatArray:
+    """(n_joints,) rad as a type file stores it: to 0.1 mrad, inside the limits (a limit itself kept exact)."""
+    return np.clip(np.round(np.asarray(q, dtype=np.float64), 4), hand.joint_limits[:, 0], hand.joint_limits[:, 1])
+
+
 def _rounded(hand: HandModel, q: FloatArray) -> dict[str, float]:
-    """``{joint: rad}`` to 0.1 mrad, kept inside the limits (a limit itself is kept exact)."""
-    out = {}
-    for name, v, (low, high) in zip(hand.joint_names, q, hand.joint_limits, strict=True):
-        value = round(float(v), 4)
-        out[name] = float(min(max(value, low), high))
-    return out
+    """``{joint: rad}`` of :func:`as_stored`."""
+    return dict(zip(hand.joint_names, as_stored(hand, q).tolist(), strict=True))
 
 
 def _gap(scene, q: FloatArray, finger: str, k: int) -> tuple[float, FloatArray]:  # type: ignore[no-untyped-def]
@@ -409,7 +414,7 @@ def _close_onto_objects(transfer: HandTransfer, role, stretch: TransferredPostur
     for _ in range(CLOSING_ROUNDS):
         moved = False
         for k, obj in enumerate(placed):
-            for finger in _meant(transfer, obj, role, stretch.q, best.q):
+            for finger in meant_fingers(transfer, obj, role, stretch.q, best.q):
                 gap, vector = _gap(scene, best.q, finger, k)
                 length = np.linalg.norm(vector)
                 i = fingers.index(finger)
@@ -428,7 +433,7 @@ def _close_onto_objects(transfer: HandTransfer, role, stretch: TransferredPostur
     return best
 
 
-def _meant(transfer: HandTransfer, obj, role, stretch: FloatArray, contract: FloatArray) -> list[str]:  # type: ignore[no-untyped-def]
+def meant_fingers(transfer: HandTransfer, obj, role, stretch: FloatArray, contract: FloatArray) -> list[str]:  # type: ignore[no-untyped-def]
     """The target's fingers meant to touch ``obj``: its listed ones (little with ring), else the moving ones."""
     hand = transfer.target
     if obj.fingers:
@@ -456,7 +461,7 @@ def _touch_report(transfer: HandTransfer, result: RoleTransfer, role) -> None:  
     scene = build_posture_scene(transfer.target.name, placed)  # already in the target's own frame
     q = result.contract.q
     for k, obj in enumerate(placed):
-        meant = _meant(transfer, obj, role, result.stretch.q, q)
+        meant = meant_fingers(transfer, obj, role, result.stretch.q, q)
         touching = [
             f for f in meant if scene.distance_to_objects(q, scene.finger_bodies(f), objects=[k]) < TOUCH_DISTANCE
         ]
@@ -497,7 +502,7 @@ def transfer_role(kind, role: str, transfer: HandTransfer, vectors, *, fit: bool
     if not report.self_collisions:
         contract = _close_onto_objects(transfer, chosen, stretch, contract)
         report = check_postures(transfer.target.name, stretch.q, contract.q, (), chosen.finger_roles)
-    from typetele.library.transfer_fit import GEOMETRIC, as_stored, fit_contract
+    from typetele.library.transfer_fit import GEOMETRIC, fit_contract
 
     # judged as the type file will store them (0.1 mrad): a rounded overlap is still an overlap
     stretch = dataclasses.replace(stretch, q=as_stored(transfer.target, stretch.q))

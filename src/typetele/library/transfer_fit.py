@@ -22,6 +22,7 @@ import numpy as np
 import numpy.typing as npt
 
 from typetele.library.schema import FIXED, ManipulationType
+from typetele.library.transfer import as_stored
 
 FloatArray = npt.NDArray[np.float64]
 FIT_SQUEEZES = (0.0, 0.05, 0.1, 0.15, 0.2, 0.25, 0.3, 0.4)  # rad pressed past first touch, in turn
@@ -66,30 +67,21 @@ def role_problems(kind: ManipulationType, role: str, hand_name: str, stretch: Fl
     return problems
 
 
-def as_stored(hand, q: FloatArray) -> FloatArray:  # type: ignore[no-untyped-def]
-    """``q`` as a type file stores it (0.1 mrad, within the limits): what is judged is what is written."""
-    return np.clip(np.round(q, 4), hand.joint_limits[:, 0], hand.joint_limits[:, 1])
-
-
 def _self_collides(problems: list[str]) -> bool:
     return any(p.startswith("self-collision") for p in problems)
 
 
-def _meant_fingers(transfer, objects, finger_roles, stretch: FloatArray, contract: FloatArray) -> list[str]:  # type: ignore[no-untyped-def]
-    """Fingers of the target hand meant to touch one of ``objects``: those listed, little with ring,
-    else those the geometric contract moves; never a fixed one."""
+def _meant_fingers(transfer, objects, role, stretch: FloatArray, contract: FloatArray) -> list[str]:  # type: ignore[no-untyped-def]
+    """Fingers of the target hand meant to touch any of ``objects`` (:func:`~typetele.library.transfer.meant_fingers`),
+    never a fixed one."""
+    from typetele.library.transfer import meant_fingers
+
     hand = transfer.target
     out: list[str] = []
     for obj in objects:
-        if obj.fingers:
-            names = [f for f in obj.fingers if f in hand.fingers]
-            if "ring" in obj.fingers and "little" in hand.fingers:
-                names.append("little")
-        else:
-            names = [f for f in hand.fingers if np.abs(contract[list(hand.finger_joints[f])]
-                                                       - stretch[list(hand.finger_joints[f])]).max() > 1e-6]
-        out += [f for f in names if f not in out]
-    driver = {f: finger_roles.get(f, finger_roles.get("ring", f) if f == "little" else f) for f in hand.fingers}
+        out += [f for f in meant_fingers(transfer, obj, role, stretch, contract) if f not in out]
+    roles = role.finger_roles
+    driver = {f: roles.get(f, roles.get("ring", f) if f == "little" else f) for f in hand.fingers}
     return [f for f in out if driver[f] != FIXED]
 
 
@@ -140,7 +132,7 @@ def _candidates(transfer, kind: ManipulationType, role: str, stretch: FloatArray
     placed = [transfer.object(o) for o in chosen.objects if o.shape != "none"]
     if not placed:
         return
-    meant = _meant_fingers(transfer, placed, chosen.finger_roles, stretch, contract)
+    meant = _meant_fingers(transfer, placed, chosen, stretch, contract)
     if not meant:
         return
     scene = build_posture_scene(transfer.target.name, placed)
