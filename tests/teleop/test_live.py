@@ -130,6 +130,28 @@ def test_a_hand_sample_is_mapped_and_sent_the_moment_it_arrives(make_session, li
     session.stop()
 
 
+def test_a_sample_that_arrives_during_the_physics_is_mapped_between_its_steps(make_session, library, calibration):
+    session, fake, glove = _live_session(make_session, library, calibration)
+    session.start()
+    session.serve_hand_sample()
+    assert session.frames_mapped == 0, "no sample, nothing mapped"
+    glove.flexion = 0.6
+    assert session.hand_device.poll()
+    session.serve_hand_sample()  # what LiveSim.advance calls between two physics steps
+    assert session.frames_mapped == 1 and len(fake.hands["right"].commands) == 1
+    assert not session._wake.is_set(), "the wake is taken: the loop does not map it again"
+    session.serve_hand_sample()
+    assert session.frames_mapped == 1
+    glove.flexion = 0.3
+    fake.clock.t += 0.01
+    assert session.hand_device.poll()
+    session.request_end("test")
+    session.serve_hand_sample()
+    assert session.frames_mapped == 1, "once the end is asked for, the loop's last tick does the rest"
+    assert session._wake.is_set(), "and the end's wake is left for the loop"
+    session.stop()
+
+
 def test_stop_ends_the_session_with_the_arms_stopped(make_session, library, calibration):
     session, fake, _ = _live_session(make_session, library, calibration)
     session.start()

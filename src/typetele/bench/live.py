@@ -20,17 +20,31 @@ embedding model, a few seconds of one core) and ``warmup_s`` later: a steady ses
 Modes: ``none`` (no console, no camera), ``console`` (the console serving, with the
 camera drawing its point cloud, no page open) and ``browser`` (the same with the page
 open in headless Chromium; without a GPU Chromium draws WebGL on the same CPU).
+
+Hands: ``synthetic`` (the glove above, in the session's process) or ``rokoko``: the
+session's real Rokoko receiver on a UDP port, fed Studio's JSON v3 datagrams at 100 Hz
+by a sender process of its own (:mod:`typetele.bench.studio_sender`); a sample's age
+then counts from its datagram's receipt, parsing included.
 """
 
 from __future__ import annotations
 
+import contextlib
+import os
+import subprocess
+import sys
+import tempfile
 import threading
 import time
+from collections.abc import Iterator
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 MODES = ("none", "console", "browser")
+HANDS = ("synthetic", "rokoko")
+GLOVE_HZ = 100.0
 
 
 def _ms(values: Any) -> dict[str, float]:
@@ -45,17 +59,57 @@ def _window(values: Any, start: int) -> list[float]:
     return list(values)[start:]
 
 
-def run_mode(mode: str, *, seconds: float, warmup_s: float, log: Any) -> dict[str, Any]:
-    """Figures of one mode (see the module docstring)."""
-    import os
+def _free_udp_port() -> int:
+    import socket
 
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as probe:
+        probe.bind(("127.0.0.1", 0))
+        return int(probe.getsockname()[1])
+
+
+@contextlib.contextmanager
+def _studio_glove(folder: Path, seconds: float) -> Iterator[dict[str, Any]]:
+    """``LiveConfig`` fields for a Rokoko glove fed by a Studio stand-in process, streaming while inside."""
+    from typetele.devices.synthetic_hand import SyntheticHand
+    from typetele.mapping.calibration import Calibration, HandCalibration
+
+    hands = {s: SyntheticHand(side=s) for s in ("left", "right")}  # type: ignore[arg-type]
+    calibration = Calibration(operator="studio stand-in", hands={
+        s: HandCalibration(stretch=h.fingertips(0.0), contract=h.fingertips(1.0)) for s, h in hands.items()})
+    path = calibration.save(folder / "calibration.json")
+    port = _free_udp_port()
+    sender = subprocess.Popen([sys.executable, "-m", "typetele.bench.studio_sender", "--port", str(port),
+                               "--rate", str(GLOVE_HZ), "--seconds", str(seconds)])
+    try:
+        yield {"hand": "rokoko", "calibration": path, "rokoko_port": port}
+    finally:
+        sender.terminate()
+        sender.wait(10)
+
+
+def run_mode(mode: str, *, seconds: float, warmup_s: float, log: Any, hand: str = "synthetic") -> dict[str, Any]:
+    """Figures of one mode with one hand input (see the module docstring)."""
     os.environ.setdefault("MUJOCO_GL", "egl")
     from typetele.errors import UnknownNameError
-    from typetele.teleop.live import LiveConfig, prepare, run_live
 
     if mode not in MODES:
         raise UnknownNameError("bench live mode", mode, MODES)
-    prepared = prepare(LiveConfig(console=mode != "none", console_port=0, width=320, height=240))
+    if hand not in HANDS:
+        raise UnknownNameError("bench live hand", hand, HANDS)
+    if hand == "synthetic":
+        return _run_mode(mode, {}, seconds=seconds, warmup_s=warmup_s, log=log)
+    with tempfile.TemporaryDirectory() as folder, _studio_glove(Path(folder), seconds + 600.0) as glove:
+        figures = _run_mode(mode, glove, seconds=seconds, warmup_s=warmup_s, log=log)
+    if "error" not in figures and figures["samples_mapped"] < 0.5 * GLOVE_HZ * seconds:
+        figures["error"] = (f"only {figures['samples_mapped']} glove datagrams mapped in {seconds:.0f} s "
+                            f"(the sender streams {GLOVE_HZ:.0f} a second)")
+    return figures
+
+
+def _run_mode(mode: str, device: dict[str, Any], *, seconds: float, warmup_s: float, log: Any) -> dict[str, Any]:
+    from typetele.teleop.live import LiveConfig, prepare, run_live
+
+    prepared = prepare(LiveConfig(console=mode != "none", console_port=0, width=320, height=240, **device))
     marks: dict[str, Any] = {}
 
     def measure(session: Any, console: Any) -> None:
@@ -81,7 +135,8 @@ def run_mode(mode: str, *, seconds: float, warmup_s: float, log: Any) -> dict[st
 
         threading.Thread(target=work, name="bench-live", daemon=True).start()
 
-    log(f"bench live: mode {mode} ({seconds:.0f} s after a {warmup_s:.0f} s warm-up)")
+    log(f"bench live: mode {mode}, hand {device.get('hand', 'synthetic')} "
+        f"({seconds:.0f} s after a {warmup_s:.0f} s warm-up)")
     run_live(prepared, log=lambda text: None, on_start=measure)
     if "error" in marks:
         return {"error": marks["error"]}
@@ -119,14 +174,12 @@ def _measure_window(session: Any, console: Any, seconds: float, marks: dict[str,
 
 
 def run_live_bench(*, seconds: float = 20.0, modes: tuple[str, ...] = MODES, warmup_s: float = 3.0,
-                   log: Any = print) -> dict[str, Any]:
+                   hand: str = "synthetic", log: Any = print) -> dict[str, Any]:
     """Figures per mode, flattened as ``<mode>.<figure>[.<p50|p99|max>]``."""
-    import os
-
-    out: dict[str, Any] = {"seconds": seconds, "cpus": os.cpu_count(),
+    out: dict[str, Any] = {"seconds": seconds, "hand": hand, "cpus": os.cpu_count(),
                            "load_1min": round(os.getloadavg()[0], 2)}
     for mode in modes:
-        for key, value in run_mode(mode, seconds=seconds, warmup_s=warmup_s, log=log).items():
+        for key, value in run_mode(mode, seconds=seconds, warmup_s=warmup_s, log=log, hand=hand).items():
             if isinstance(value, dict):
                 for stat, number in value.items():
                     out[f"{mode}.{key}.{stat}"] = number

@@ -147,13 +147,15 @@ def faults(
 def live(
     seconds: float = typer.Option(20.0, help="Seconds measured per mode (after a warm-up)."),
     modes: str = typer.Option("none,console,browser", help="Comma-separated: none, console, browser."),
+    hand: str = typer.Option("synthetic", help="synthetic (in process) or rokoko (Studio datagrams over UDP "
+                             "from a sender process)."),
     json_output: bool = typer.Option(False, "--json", help="End with one JSON line of the figures."),
 ) -> None:
     """A live session in real time: glove sample to hand command, loop tick and jitter, the console's rate and cost."""
     from typetele.bench.live import run_live_bench
 
     result = run_live_bench(seconds=seconds, modes=tuple(m.strip() for m in modes.split(",") if m.strip()),
-                            log=lambda text: typer.echo(text, err=True))
+                            hand=hand, log=lambda text: typer.echo(text, err=True))
     _report(result, json_output)
 
 

@@ -11,7 +11,10 @@ import numpy as np
 
 from typetele.errors import TypeteleError
 
-SPIN_MARGIN = 1.5e-3  # s before a deadline at which sleeping gives way to spinning
+# s before a deadline at which sleeping gives way to spinning. A spin holds the interpreter,
+# which every other thread of the process then waits for (the glove's path among them), so
+# it covers only a sleep's usual overshoot on Linux (about 0.15 ms p50, 0.25 ms p99).
+SPIN_MARGIN = 3e-4
 
 
 def precise_wait(deadline: float, clock: Callable[[], float] = time.perf_counter) -> None:

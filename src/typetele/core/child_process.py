@@ -8,6 +8,7 @@ Its stdin is closed; its stdout and stderr stay the parent's.
 
 from __future__ import annotations
 
+import contextlib
 import os
 import subprocess
 import sys
@@ -32,6 +33,16 @@ def spawn_child(module: str) -> tuple[subprocess.Popen[bytes], Connection, Conne
         os.close(to_child_r)
         os.close(to_parent_w)
     return process, Connection(to_child_w, readable=False), Connection(to_parent_r, writable=False)
+
+
+def yield_cpu(niceness: int) -> None:
+    """In the child: raise its niceness by ``niceness``, so it yields the CPU to the parent when both want it.
+
+    A child's work is background work (a model, pictures, a web page), while the parent
+    runs the control loop; an unprivileged process cannot lower a niceness again.
+    """
+    with contextlib.suppress(OSError):
+        os.nice(niceness)
 
 
 def child_connections() -> tuple[Connection, Connection]:

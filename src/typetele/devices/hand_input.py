@@ -22,6 +22,7 @@ FloatArray = npt.NDArray[np.float64]
 BoolArray = npt.NDArray[np.bool_]
 N_FINGERS = len(FINGERS)
 SIDE_INDEX: dict[str, int] = {side: i for i, side in enumerate(SIDES)}
+WAKE_MARGIN_S = 5e-5  # a timed source sleeps this past a sample's due time, so the sample is there on waking
 
 
 def side_index(side: str) -> int:
@@ -100,3 +101,14 @@ class HandInput(Protocol):
         ...
 
     def status(self) -> InputStatus: ...
+
+
+@runtime_checkable
+class PushingInput(Protocol):
+    """A source that can say when a new sample is there, so its reader need not poll.
+
+    ``wait_new(timeout_s)`` blocks until a sample newer than the one ``latest()`` last
+    gave may be there (True) or ``timeout_s`` passed (False). One reader waits.
+    """
+
+    def wait_new(self, timeout_s: float) -> bool: ...

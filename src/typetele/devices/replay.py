@@ -24,7 +24,7 @@ from typing import IO, Any
 import numpy as np
 
 from typetele.devices.errors import StreamFileError
-from typetele.devices.hand_input import N_FINGERS, HandFrame, InputStatus
+from typetele.devices.hand_input import N_FINGERS, WAKE_MARGIN_S, HandFrame, InputStatus
 from typetele.devices.jsonl_stream import read_samples
 from typetele.robots.fingers import FINGERS, SIDES
 
@@ -186,6 +186,23 @@ class ReplayInput:
         self._delivered += 1
         src = self.frames[i]
         return HandFrame(tips=src.tips, valid=src.valid, timestamp=self._start + self._times[i] / self.speed)
+
+    def wait_new(self, timeout_s: float) -> bool:
+        """Sleep until the next recorded sample is due (True) or ``timeout_s`` (False), wall time."""
+        if self._start is None:
+            time.sleep(timeout_s)
+            return False
+        elapsed = self._elapsed()
+        j = bisect.bisect_right(self._times, elapsed)
+        if j >= len(self._times):  # the stream has ended (a looping one wraps before its end)
+            time.sleep(timeout_s)
+            return False
+        due = (self._times[j] - elapsed) / self.speed
+        if due > timeout_s:
+            time.sleep(timeout_s)
+            return False
+        time.sleep(due + WAKE_MARGIN_S)
+        return True
 
     def status(self) -> InputStatus:
         if self._start is None:

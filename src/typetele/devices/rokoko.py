@@ -392,6 +392,7 @@ class RokokoReceiver:
         self._thread: threading.Thread | None = None
         self._sock: socket.socket | None = None
         self._latest: HandFrame | None = None
+        self._arrived = threading.Event()
         self._packets = 0
         self._frames = 0
         self._dropped = dict.fromkeys(DROP_REASONS, 0)
@@ -461,6 +462,7 @@ class RokokoReceiver:
             self._packets += 1
             self._frames += 1
             self._latest = frame
+        self._arrived.set()
         return frame
 
     def _drop(self, reason: str, message: str) -> None:
@@ -486,6 +488,15 @@ class RokokoReceiver:
     def latest(self) -> HandFrame | None:
         with self._lock:
             return self._latest
+
+    def wait_new(self, timeout_s: float) -> bool:
+        """Block until a frame arrives after the last wake, at most ``timeout_s``; True when one did.
+
+        A frame that came while nobody waited wakes the next call at once (one waiter).
+        """
+        arrived = self._arrived.wait(timeout_s)
+        self._arrived.clear()  # before the reader's latest(): a frame after this wakes the next wait
+        return arrived
 
     def counters(self) -> ReceiverCounters:
         """Counts so far: datagrams, frames and drops by reason."""

@@ -6,7 +6,8 @@ process that would freeze the control loop. :class:`HelperProcess` runs that wor
 a child interpreter (``python -m typetele.teleop.helper_process``, so nothing of the
 parent's threads or ``__main__`` is copied), and the session process never imports
 torch. Requests go as pickles over two private pipes, one at a time (the caller's
-thread waits without the lock); a child that dies is reported as a
+thread waits without the lock). The child runs at a niceness of ``HELPER_NICENESS`` above
+the session's, so its work takes the CPU only when the control loop leaves it; a child that dies is reported as a
 :class:`HelperError` and the session goes on without what it would have given (the
 console then ranks by category and shows no pictures; a new task is refused).
 """
@@ -17,8 +18,10 @@ import os
 import threading
 from typing import Any
 
-from typetele.core.child_process import child_connections, end_child
+from typetele.core.child_process import child_connections, end_child, yield_cpu
 from typetele.errors import TypeteleError
+
+HELPER_NICENESS = 10  # its work (a model, thumbnails rendered in software) waits while the control loop wants the CPU
 
 
 class HelperError(TypeteleError):
@@ -28,6 +31,7 @@ class HelperError(TypeteleError):
 def _serve(requests: Any, answers: Any) -> None:
     """The child's loop: answer ``(kind, args)`` requests until ``None`` or the pipe closes."""
     os.environ.setdefault("MUJOCO_GL", "egl")
+    yield_cpu(HELPER_NICENESS)
     from typetele.library import TypeLibrary
 
     library = TypeLibrary.load()

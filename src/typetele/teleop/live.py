@@ -377,6 +377,12 @@ class LiveSession(Session):
             self.frames_mapped += 1
         return fresh
 
+    def serve_hand_sample(self) -> None:
+        """Map a hand sample that arrived while the loop was busy (a physics advance calls this between its steps)."""
+        if self._wake.is_set() and not self.end_requested.is_set():
+            self._wake.clear()
+            self.update_hands()
+
     # ------------------------------------------------------------ the loop
     def step(self) -> None:
         while self._notices:
@@ -534,6 +540,8 @@ def run_live(prep: Prepared, *, log: Callable[[str], None] = print,
         session = LiveSession(session_config, rig=rig, hand_input=hand, wrist_input=wrist, mappers=mappers,
                               plan=plan, library=library, recorder=recorder_factory, planner=planner, clock=clock,
                               on_event=lambda e: log(_event_line(e, t0)))
+        if live is not None:
+            live.between_steps = session.serve_hand_sample
         if session.camera_device is not None:  # a render may take a few frame times on a busy CPU
             session.camera_device.timeout_s = max(1.0, 5.0 / max(camera_hz, 1.0))
         for side, type_id in (("left", config.type_left), ("right", config.type_right)):

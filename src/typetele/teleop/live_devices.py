@@ -15,6 +15,7 @@ command goes out is the glove-to-command latency.
 
 from __future__ import annotations
 
+import time
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
@@ -22,7 +23,7 @@ from typing import Any
 
 import numpy as np
 
-from typetele.devices.hand_input import HandFrame, InputStatus
+from typetele.devices.hand_input import WAKE_MARGIN_S, HandFrame, InputStatus
 from typetele.devices.robot import Pose
 from typetele.errors import TypeteleError, UnknownNameError
 
@@ -69,7 +70,8 @@ class StreamingSyntheticHand:
     """A synthetic glove streaming at ``rate_hz``: a new sample at each tick of its clock, stamped then.
 
     Both hands follow ``script`` (default: every finger opening and closing in 3 s).
-    ``latest()`` returns the same frame until the next tick, as a glove's receiver does.
+    ``latest()`` returns the same frame until the next tick, as a glove's receiver does;
+    ``wait_new()`` sleeps until the next tick, as a receiver waits for the next datagram.
     """
 
     def __init__(self, *, rate_hz: float = 100.0, script: Any = None, tremor_m: float = 0.0005,
@@ -105,6 +107,19 @@ class StreamingSyntheticHand:
             self._frame = HandFrame(tips=frame.tips, valid=frame.valid, timestamp=self._t0 + t)
             self._frames += 1
         return self._frame
+
+    def wait_new(self, timeout_s: float) -> bool:
+        """Sleep until the next sample is due (True) or ``timeout_s`` (False), wall time."""
+        if self._t0 is None:
+            time.sleep(timeout_s)
+            return False
+        due = self._t0 + (self._tick + 1) * self.period - self.clock()
+        if due > timeout_s:
+            time.sleep(timeout_s)
+            return False
+        if due > 0:
+            time.sleep(due + WAKE_MARGIN_S)
+        return True
 
     def status(self) -> InputStatus:
         running = self._t0 is not None

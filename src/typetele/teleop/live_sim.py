@@ -13,8 +13,10 @@ from __future__ import annotations
 
 import contextlib
 import dataclasses
+import os
 import threading
 import time
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -25,6 +27,12 @@ from typetele.errors import TypeteleError
 from typetele.teleop.rig import Rig, SimRig
 
 FloatArray = npt.NDArray[np.float64]
+
+
+# Mesa's software renderer (llvmpipe, where there is no GPU) rasterises on one worker
+# thread per core by default: a render then takes every core for tens of ms and the
+# glove's path waits for one. 0 renders on the calling thread alone (about 10% slower here).
+SOFTWARE_RENDER_THREADS = "0"
 
 
 class LiveSim:
@@ -42,6 +50,7 @@ class LiveSim:
 
     def __init__(self, task: object | None = None, *, seed: int = 0, camera: bool = True, width: int = 640,
                  height: int = 480, camera_hz: float = 15.0, fast_render: bool = True) -> None:
+        os.environ.setdefault("LP_NUM_THREADS", SOFTWARE_RENDER_THREADS)  # read when the first GL context is made
         self.sim = SimRig(task, camera=False)
         self.sim.reset(seed)
         self.lock = threading.Lock()
@@ -53,6 +62,7 @@ class LiveSim:
         self.rig: Rig = dataclasses.replace(self.sim.rig, camera=self.camera, camera_inline=False,
                                             advance=self.advance, clock=None)
         self.steps = 0
+        self.between_steps: Callable[[], None] | None = None
 
     @property
     def model(self) -> Any:
@@ -67,10 +77,20 @@ class LiveSim:
         return self.sim.task
 
     def advance(self, dt: float) -> None:
-        """Step the physics by ``dt`` s under the lock (the session loop calls this every tick)."""
-        with self.lock:
-            self.sim.advance(dt)
-            self.steps += 1
+        """Step the physics by ``dt`` s (whole physics steps, at least one; the session loop calls this every tick).
+
+        Each physics step holds the lock on its own; between two steps
+        :attr:`between_steps`, when set, runs outside it (the live session maps a glove
+        sample that came in meanwhile, so it does not wait for the whole advance).
+        """
+        timestep = float(self.model.opt.timestep)
+        n = max(1, round(dt / timestep))
+        for i in range(n):
+            with self.lock:
+                self.sim.advance(timestep)
+            if i + 1 < n and self.between_steps is not None:
+                self.between_steps()
+        self.steps += 1
 
     def copy_state(self, data: Any) -> None:
         """Copy the simulation's state into another ``MjData`` of the same model (under the lock)."""

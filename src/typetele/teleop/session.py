@@ -30,7 +30,7 @@ from typetele.control.loop import precise_wait
 from typetele.control.safety import EmergencyStop, WorkspaceBox
 from typetele.core.drivers import RGBDFrame
 from typetele.core.pose import Pose, PoseError
-from typetele.devices.hand_input import HandFrame, HandInput, side_index
+from typetele.devices.hand_input import HandFrame, HandInput, PushingInput, side_index
 from typetele.devices.wrist_input import WristFrame, WristInput
 from typetele.errors import TypeteleError
 from typetele.library import TypeLibrary
@@ -62,7 +62,8 @@ class SessionConfig:
             by the main loop); needs ``realtime``.
         realtime: pace the loop on wall time; ``False`` runs as fast as it can on the
             rig's clock (simulated time).
-        hand_poll_hz, wrist_poll_hz, camera_poll_hz: device-thread polling rates, Hz.
+        hand_poll_hz, wrist_poll_hz, camera_poll_hz: device-thread polling rates, Hz (a hand input that
+            pushes, :class:`~typetele.devices.hand_input.PushingInput`, is read as each sample arrives).
         device_timeout_s: a device with nothing new for longer is reported stale, s.
         record_fps: recording rate on the session clock, frames/s (paper: 15).
         arm: the arm controllers' settings (their watchdog stops an arm whose wrist input
@@ -190,7 +191,8 @@ class Session:
         }
         timeout = config.device_timeout_s
         self.hand_device: DeviceThread[HandFrame] = DeviceThread(
-            "hand", hand_input.latest, rate_hz=config.hand_poll_hz, timeout_s=timeout, clock=clock)
+            "hand", hand_input.latest, rate_hz=config.hand_poll_hz, timeout_s=timeout, clock=clock,
+            wait=hand_input.wait_new if isinstance(hand_input, PushingInput) else None)
         self.wrist_device: DeviceThread[WristFrame] = DeviceThread(
             "wrist", wrist_input.latest, rate_hz=config.wrist_poll_hz, timeout_s=timeout, clock=clock)
         self.devices: list[DeviceThread[Any]] = [self.hand_device, self.wrist_device]

@@ -1,8 +1,10 @@
 """Latest-value slots and the threads that fill them from devices.
 
-Each device (glove, VR controller, camera) is polled by its own :class:`DeviceThread`
+Each device (glove, VR controller, camera) is read by its own :class:`DeviceThread`
 into a :class:`Slot`; the session's main loop only reads slots, so a slow or hung
 device never blocks it (the paper's supplement, "multi-threaded device communication").
+A device that can say when a new sample is there (``wait``: a glove's receiver wakes
+on each datagram) is read the moment it arrives; any other is polled at ``rate_hz``.
 With ``threaded=False`` the owner calls :meth:`DeviceThread.poll` itself: the same
 path, deterministic on simulated time.
 """
@@ -19,6 +21,7 @@ from typetele.errors import TypeteleError
 
 T = TypeVar("T")
 Clock = Callable[[], float]
+WAIT_SLICE_S = 0.05  # a thread waiting on its device looks at its stop flag at least this often, s
 
 
 @dataclass(frozen=True)
@@ -77,7 +80,7 @@ class DeviceHealth:
 
 
 class DeviceThread(Generic[T]):
-    """Polls ``read()`` into a :class:`Slot` at ``rate_hz``, on its own thread or on demand.
+    """Reads ``read()`` into a :class:`Slot` on its own thread (or on demand): as samples arrive, or at ``rate_hz``.
 
     A read returning ``None`` or the same value as last time (``is`` identity, or an
     equal ``key``) is not a new sample. A read that raises marks the device dead;
@@ -86,11 +89,16 @@ class DeviceThread(Generic[T]):
     Args:
         name: for reports and the thread's name.
         read: non-blocking or blocking read of the device's newest value.
-        rate_hz: polling rate of the thread, Hz.
+        rate_hz: polling rate of the thread, Hz (with ``wait``: how often it reads at least, and
+            at least every ``WAIT_SLICE_S``).
         timeout_s: no new sample for longer than this is ``"stale"``, s.
         key: what identifies a sample (default: its ``timestamp`` attribute if any).
         clock: the owner's clock, s (the slot's receive times are on it).
         sleep: how the thread waits between polls (wall time; injectable).
+        wait: ``wait(timeout_s) -> bool``, blocking until the device may have a new sample
+            (True) or ``timeout_s`` passed (False); when given, the thread reads right after
+            each wake instead of sleeping a polling period, so a sample waits for no poll.
+            A ``wait`` that raises marks the device dead, as a read does.
 
     Attributes:
         on_sample: called (on the polling thread) right after each new sample went into
@@ -107,6 +115,7 @@ class DeviceThread(Generic[T]):
         key: Callable[[T], object] | None = None,
         clock: Clock = time.monotonic,
         sleep: Callable[[float], None] = time.sleep,
+        wait: Callable[[float], bool] | None = None,
     ) -> None:
         if rate_hz <= 0 or timeout_s <= 0:
             raise TypeteleError(f"device {name!r}: rate_hz and timeout_s must be > 0, got {rate_hz}, {timeout_s}")
@@ -117,6 +126,7 @@ class DeviceThread(Generic[T]):
         self.key = key or (lambda value: getattr(value, "timestamp", id(value)))
         self.clock = clock
         self.sleep = sleep
+        self.wait = wait
         self.slot: Slot[T] = Slot()
         self._stop = threading.Event()
         self._thread: threading.Thread | None = None
@@ -151,7 +161,13 @@ class DeviceThread(Generic[T]):
     def _run(self) -> None:
         while not self._stop.is_set() and self.error is None:
             self.poll()
-            self.sleep(self.period)
+            if self.wait is None:
+                self.sleep(self.period)
+                continue
+            try:
+                self.wait(min(self.period, WAIT_SLICE_S))
+            except Exception as exc:  # as a failed read: reported, never raised
+                self.error = exc
 
     # ------------------------------------------------------------ lifecycle
     @property

@@ -258,8 +258,9 @@ class ConsolePage:
 def _serve(requests: Any, answers: Any) -> None:
     """The child's loop: build the page from ``init``, then apply updates until ``None`` or the pipe closes."""
     os.environ.setdefault("MUJOCO_GL", "egl")
-    with contextlib.suppress(OSError):
-        os.nice(CHILD_NICENESS)
+    from typetele.core.child_process import yield_cpu
+
+    yield_cpu(CHILD_NICENESS)
     lock = threading.Lock()
 
     def send(message: tuple[str, Any]) -> None:
