@@ -53,3 +53,51 @@ def test_teleop_drives_a_robot_station_and_reports_the_link(tmp_path: Path) -> N
 def test_a_bad_robot_station_option_fails_in_prepare(options: dict, message: str) -> None:
     with pytest.raises(TypeteleError, match=message):
         prepare(LiveConfig(console=False, **options))
+
+
+@pytest.mark.slow
+def test_the_console_shows_a_robot_stations_robot_and_camera() -> None:
+    """``teleop --robot tcp://`` with the console: the station's arms and hands posed in 3D, its camera's points."""
+    import threading
+    import time
+
+    from typetele.teleop.live import run_live
+    from typetele.viewer.console import ConsoleError
+
+    with station_process(camera=True, extra=("--width", "80", "--height", "60")) as (_, url):
+        box: dict = {}
+        ready = threading.Event()
+
+        def on_start(session, console):
+            box["session"], box["console"] = session, console
+            ready.set()
+
+        env_token = os.environ.pop("TYPETELE_LINK_TOKEN", None)
+        try:
+            prepared = prepare(LiveConfig(robot=url, console_port=0))
+        finally:
+            if env_token is not None:
+                os.environ["TYPETELE_LINK_TOKEN"] = env_token
+        thread = threading.Thread(target=lambda: box.setdefault("summary", run_live(
+            prepared, log=lambda text: None, on_start=on_start)), daemon=True)
+        thread.start()
+        try:
+            assert ready.wait(180), "the session did not start"
+            console = box["console"]
+            deadline = time.monotonic() + 60
+            page: dict = {}
+            while time.monotonic() < deadline:
+                try:
+                    page = console.page()
+                except ConsoleError:
+                    page = {}
+                if page.get("poses_shown", 0) > 20 and page.get("cloud_points", 0) > 0:
+                    break
+                time.sleep(0.1)
+            assert page.get("robot_bodies", 0) > 20, "the arms and hands have their meshes"
+            assert page.get("poses_shown", 0) > 20, "and are posed from the station's state"
+            assert page.get("cloud_points", 0) > 0, "the station's camera reached the scene"
+        finally:
+            box["session"].request_end("test done")
+            thread.join(60)
+    assert "test done" in box["summary"].end_reason

@@ -417,6 +417,17 @@ class LiveSession(Session):
 
 
 # ---------------------------------------------------------------------- the run
+def _remote_scene(rig: Any, log: Callable[[str], None]) -> Any:
+    """The console's 3D robot for a robot station: the local model posed from its stream (``None``: none)."""
+    from typetele.teleop.remote_scene import RemoteScene
+
+    try:
+        return RemoteScene(rig)
+    except TypeteleError as exc:
+        log(str(exc))
+        return None
+
+
 @dataclass
 class LiveSummary:
     """What a live session did (the JSON line of ``typetele teleop --json``)."""
@@ -550,7 +561,8 @@ def run_live(prep: Prepared, *, log: Callable[[str], None] = print,
         if config.console:
             from typetele.viewer.console import OperatorConsole
 
-            console = OperatorConsole(session, live, library, port=config.console_port, helper=helper,
+            scene = live if live is not None else _remote_scene(rig, log)
+            console = OperatorConsole(session, scene, library, port=config.console_port, helper=helper,
                                       **(console_options or {}))
             console.start()
             resources.append(console.stop)

@@ -204,7 +204,8 @@ class OperatorConsole:
 
     def page(self, timeout_s: float = 10.0) -> dict[str, Any]:
         """What the page shows now: the keys of :mod:`typetele.viewer.console_page`'s changes as shown, the
-        point cloud's ``cloud_points``, ``cloud_top_z`` (m) and ``cloud_finite``, and ``clients``."""
+        point cloud's ``cloud_points``, ``cloud_top_z`` (m) and ``cloud_finite``, the robot's ``robot_bodies``
+        (body frames with meshes) and ``poses_shown`` (body poses applied so far), and ``clients``."""
         while not self._answers.empty():
             self._answers.get_nowait()
         self._post(("query", None))

@@ -151,6 +151,7 @@ class ConsolePage:
             scene.add_mesh_simple(f"/robot/{mesh.name}/part{k}", mesh.vertices, mesh.faces, color=mesh.color,
                                   opacity=None if mesh.opacity >= 0.99 else mesh.opacity, side="double",
                                   cast_shadow=False, receive_shadow=False)
+        self.shown["robot_bodies"] = len(self._bodies)
 
     def _build_panel(self) -> None:
         gui = self.server.gui
@@ -220,6 +221,7 @@ class ConsolePage:
                 if handle is not None:
                     handle.position = pos
                     handle.wxyz = wxyz
+                    self.shown["poses_shown"] = self.shown.get("poses_shown", 0) + 1
             for key, value in changes.items():
                 self._show(key, value)
         if cloud is not None:
