@@ -227,12 +227,10 @@ def link(
     json_output: bool = typer.Option(False, "--json", help="End with one JSON line of the figures."),
 ) -> None:
     """Operator-to-robot latency p50/p99 on loopback (two processes) and link loss (SIGKILL) to arms at rest."""
-    import sys
-
     from typetele.bench.link import run_link_bench
-    from typetele.cli.station_cmds import GIL_SWITCH_INTERVAL_S
+    from typetele.core.realtime import tune_for_control_threads
 
-    sys.setswitchinterval(GIL_SWITCH_INTERVAL_S)
+    tune_for_control_threads()
     result = run_link_bench(commands=commands, rate_hz=rate_hz, kills=kills, watchdog_s=watchdog, encrypted=encrypted)
     _report(result, json_output, number_format=".3f")
 

@@ -8,8 +8,6 @@ import typer
 
 from typetele.cli.common import file_path, folder_path, non_negative, positive, print_json, wrap_errors
 
-GIL_SWITCH_INTERVAL_S = 0.0005  # a thread woken by a command gets the interpreter within half a millisecond
-
 
 def _check_robot(value: str) -> str:
     if value != "sim" and not Path(value).is_file():
@@ -71,7 +69,6 @@ def robot_station(
     """
     import contextlib
     import signal
-    import sys
     import threading
 
     from typetele.errors import TypeteleError
@@ -84,7 +81,9 @@ def robot_station(
     check_bind(endpoint, check_token(token))
     if record is not None and not camera:
         raise TypeteleError("--record needs the camera (drop --no-camera)")
-    sys.setswitchinterval(GIL_SWITCH_INTERVAL_S)
+    from typetele.core.realtime import tune_for_control_threads
+
+    tune_for_control_threads()  # for the whole process: a short interpreter switch, one BLAS thread
     done = threading.Event()
     previous = signal.signal(signal.SIGTERM, lambda *_: done.set())
     typer.echo(f"robot station: starting the {'simulated robot' if robot == 'sim' else 'rig ' + robot}", err=True)

@@ -22,7 +22,6 @@ from __future__ import annotations
 import contextlib
 import signal
 import socket
-import sys
 import threading
 import time
 from collections import deque
@@ -33,6 +32,7 @@ from typing import Any
 
 import numpy as np
 
+from typetele.core.realtime import tune_for_control_threads
 from typetele.errors import TypeteleError, UnknownNameError
 from typetele.teleop.command_file import CommandSchedule, TimedCommand, read_command_file
 from typetele.teleop.commands import Command
@@ -45,7 +45,6 @@ DEFAULT_TYPE = "power_sphere_grasp"
 DEFAULT_SCENE = "pick_place"
 CONSOLE_CLOUD_HZ = 5.0
 LIVE_DEPTH_STRIDE = 2  # the live recorder samples its clouds from every second depth pixel, to keep pace
-GIL_SWITCH_INTERVAL_S = 0.0005  # a waiting control thread gets the interpreter within half a millisecond
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -583,9 +582,7 @@ def run_live(prep: Prepared, *, log: Callable[[str], None] = print,
         origin = [t0]
         session.on_tick = _ticker(schedule, viewer, origin)
         previous_handler = _install_sigint(session)
-        switch_interval = sys.getswitchinterval()
-        sys.setswitchinterval(GIL_SWITCH_INTERVAL_S)
-        resources.append(lambda: sys.setswitchinterval(switch_interval))
+        resources.append(tune_for_control_threads())  # a short interpreter switch, one BLAS thread
         if live is not None and live.camera is not None:
             _wait_for_first_frame(live.camera)
         t0 = origin[0] = clock()  # session time starts here (command-file times, event times)
