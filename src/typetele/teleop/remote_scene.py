@@ -63,17 +63,10 @@ class RemoteScene:
         self.rig = rig
         family = hand or hand_family_of({s: tuple(h.joint_names) for s, h in rig.hands.items()})
         self.sim = SimRig(None, camera=False, hand=family)
+        self.model, self.data = self.sim.world.model, self.sim.world.data
         self.lock = threading.Lock()
         self._solved: dict[str, Pose] = {}
         self._q: dict[str, FloatArray] = {}
-
-    @property
-    def model(self) -> Any:
-        return self.sim.world.model
-
-    @property
-    def data(self) -> Any:
-        return self.sim.world.data
 
     def _pose_arm(self, side: str, base_T_palm: Pose) -> None:
         arm = self.sim.world.arms[side]
