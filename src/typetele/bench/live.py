@@ -71,12 +71,10 @@ def _free_udp_port() -> int:
 def _studio_glove(folder: Path, seconds: float) -> Iterator[dict[str, Any]]:
     """``LiveConfig`` fields for a Rokoko glove fed by a Studio stand-in process, streaming while inside."""
     from typetele.devices.synthetic_hand import SyntheticHand
-    from typetele.mapping.calibration import Calibration, HandCalibration
+    from typetele.teleop.live_devices import synthetic_calibration
 
     hands = {s: SyntheticHand(side=s) for s in ("left", "right")}  # type: ignore[arg-type]
-    calibration = Calibration(operator="studio stand-in", hands={
-        s: HandCalibration(stretch=h.fingertips(0.0), contract=h.fingertips(1.0)) for s, h in hands.items()})
-    path = calibration.save(folder / "calibration.json")
+    path = synthetic_calibration(hands, operator="studio stand-in").save(folder / "calibration.json")
     port = _free_udp_port()
     sender = subprocess.Popen([sys.executable, "-m", "typetele.bench.studio_sender", "--port", str(port),
                                "--rate", str(GLOVE_HZ), "--seconds", str(seconds)])

@@ -377,7 +377,7 @@ class LiveSession(Session):
         return fresh
 
     def serve_hand_sample(self) -> None:
-        """Map a hand sample that arrived while the loop was busy (a physics advance calls this between its steps)."""
+        """Map a hand sample that has woken the loop: between ticks, or between two physics steps of an advance."""
         if self._wake.is_set() and not self.end_requested.is_set():
             self._wake.clear()
             self.update_hands()
@@ -409,9 +409,7 @@ class LiveSession(Session):
                 deadline = time.perf_counter()  # fell behind: do not burst
             while not self.end_requested.is_set() and (remaining := deadline - time.perf_counter()) > 0:
                 if self._wake.wait(remaining):
-                    self._wake.clear()
-                    if not self.end_requested.is_set():
-                        self.update_hands()
+                    self.serve_hand_sample()
         return time.perf_counter() - start
 
 

@@ -127,10 +127,16 @@ class StreamingSyntheticHand:
 
     def calibration(self) -> Any:
         """The calibration of these two synthetic hands (fully stretched and fully contracted)."""
-        from typetele.mapping.calibration import Calibration, HandCalibration
+        return synthetic_calibration(self.hands)
 
-        return Calibration(operator="synthetic", hands={
-            s: HandCalibration(stretch=h.fingertips(0.0), contract=h.fingertips(1.0)) for s, h in self.hands.items()})
+
+def synthetic_calibration(hands: Mapping[str, Any], operator: str = "synthetic") -> Any:
+    """A :class:`~typetele.mapping.calibration.Calibration` of synthetic hands, side -> ``SyntheticHand``:
+    each hand fully stretched and fully contracted."""
+    from typetele.mapping.calibration import Calibration, HandCalibration
+
+    return Calibration(operator=operator, hands={
+        s: HandCalibration(stretch=h.fingertips(0.0), contract=h.fingertips(1.0)) for s, h in hands.items()})
 
 
 def scripted_wrists(start: Mapping[str, Pose], *, clock: Clock, period_s: float = 8.0,

@@ -94,6 +94,3 @@ class RemoteScene:
                     self.sim.world.hands[side].reset(np.asarray(hand.read_joints(), dtype=np.float64))
             mujoco.mj_kinematics(self.model, self.data)
             return self.data.xpos.copy(), self.data.xquat.copy()
-
-    def close(self) -> None:
-        """Nothing to free (the local model has no camera); for symmetry with ``LiveSim``."""
