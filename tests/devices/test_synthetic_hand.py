@@ -9,7 +9,7 @@ from typetele.devices.synthetic_hand import (
     grasp_flexion,
     synthetic_stream,
 )
-from typetele.errors import UnknownNameError
+from typetele.errors import TypeteleError, UnknownNameError
 
 
 def test_flexing_brings_every_fingertip_closer_to_the_wrist_monotonically():
@@ -82,3 +82,21 @@ def test_synthetic_stream_shapes():
     frames = synthetic_stream(5, rate_hz=50)
     assert [f.timestamp for f in frames] == pytest.approx([0, 0.02, 0.04, 0.06, 0.08])
     assert all(f.tips.shape == (2, 5, 3) and f.valid.all() for f in frames)
+
+
+def test_thumb_abduction_swings_only_the_thumb_towards_the_palm_side_and_keeps_its_bones():
+    hand = SyntheticHand(side="right")
+    for flexion in (0.0, 0.5, 0.9):
+        flat, opened = hand.keypoints(flexion), hand.keypoints(flexion, thumb_abduction=np.radians(40))
+        np.testing.assert_allclose(opened[5:], flat[5:])  # the long fingers do not move
+        assert np.linalg.norm(opened[4] - flat[4]) > 0.04  # the thumb tip swings several cm
+        if flexion <= 0.5:
+            assert opened[4, 2] < flat[4, 2] - 0.02  # out on the palm side (-z), where an object is
+        bones = lambda k: np.linalg.norm(np.diff(k[[1, 2, 3, 4]], axis=0), axis=1)  # noqa: E731
+        np.testing.assert_allclose(bones(opened), bones(flat))
+    np.testing.assert_allclose(hand.keypoints(0.3, thumb_abduction=0.0), hand.keypoints(0.3))
+    left = SyntheticHand(side="left")
+    np.testing.assert_allclose(left.fingertips(0.4, thumb_abduction=0.6), hand.fingertips(0.4, thumb_abduction=0.6)
+                               * [1, -1, 1])
+    with pytest.raises(TypeteleError, match="finite angle"):
+        hand.fingertips(0.0, thumb_abduction=float("nan"))

@@ -126,3 +126,31 @@ def test_with_human_grasps_the_hand_takes_the_grasp_scaled_by_closure_and_says_n
             assert op.flexion("right", t1) == pytest.approx(goal.closure * np.array(grasps[goal.type_id]))
     with pytest.raises(Exception, match="no human grasp for type"):
         ScriptedOperator(task.solution(), one_step_plan, library, START, human_grasps={"tip_pinch": [0.5] * 5})
+
+
+def test_a_human_grasp_opens_the_thumb_in_opposition_with_the_hand_shape_and_bad_grasps_are_refused(
+        library, one_step_plan):
+    task = collect_store()
+    opened = np.radians(40)
+    grasps = {"soft_object_grasp": [0.7, 0.75, 0.75, 0.75, 0.75, opened], "small_diameter_wrap": [0.9] * 5,
+              "power_sphere_grasp": [0.8, 0.85, 0.85, 0.85, 0.85, opened]}
+    op = ScriptedOperator(task.solution(), one_step_plan, library, START, seed=2,
+                          config=OperatorConfig(closure_noise=0.0), human_grasps=grasps)
+    plain = ScriptedOperator(task.solution(), one_step_plan, library, START, seed=2,
+                             config=OperatorConfig(closure_noise=0.0),
+                             human_grasps={k: v[:5] for k, v in grasps.items()})
+    seen = []
+    for phase, (_, _, t1) in zip(task.solution(), op.phase_times, strict=True):
+        goal = phase.hand.get("right")
+        if goal is not None:
+            want = opened if len(grasps[goal.type_id]) == 6 else 0.0
+            assert op.thumb_abduction("right", t1) == pytest.approx(want)  # open approaches too (closure 0)
+            assert op.flexion("right", t1) == pytest.approx(goal.closure * np.array(grasps[goal.type_id][:5]))
+            seen.append((goal.closure, want))
+            tips, flat = op.hand_frame(t1).tips[1], plain.hand_frame(t1).tips[1]
+            np.testing.assert_allclose(tips[1:], flat[1:])  # only the thumb differs
+            assert (np.linalg.norm(tips[0] - flat[0]) > 0.04) == (want > 0)  # the thumb swings out or stays
+    assert (0.0, opened) in seen and any(c > 0 and a == opened for c, a in seen) and any(a == 0 for _, a in seen)
+    for bad in ([0.5] * 4, [0.5] * 7, [0.5, 0.5, 0.5, float("nan"), 0.5]):
+        with pytest.raises(Exception, match="must be 5 finite flexions"):
+            ScriptedOperator(task.solution(), one_step_plan, library, START, human_grasps={"tip_pinch": bad})

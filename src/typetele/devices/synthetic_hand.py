@@ -39,6 +39,18 @@ def _thumb_axes(yaw: float, palmar: float) -> tuple[FloatArray, FloatArray]:
     return u, b / np.linalg.norm(b)
 
 
+def thumb_abduction_rotation(thumb: FloatArray, angle: float) -> FloatArray:
+    """(3, 3) the turn of ``thumb`` (a right hand's thumb direction, unit (3,)) by ``angle`` rad towards
+    the palm side (wrist-frame -z), about the axis square to both."""
+    axis = np.cross(thumb, [0.0, 0.0, -1.0])
+    norm = float(np.linalg.norm(axis))
+    if norm < 1e-9 or not np.isfinite(angle):
+        raise TypeteleError(f"thumb abduction needs a thumb out of the palm normal and a finite angle, got {angle}")
+    k = axis / norm
+    cross = np.array([[0.0, -k[2], k[1]], [k[2], 0.0, -k[0]], [-k[1], k[0], 0.0]])
+    return np.cos(angle) * np.eye(3) + np.sin(angle) * cross + (1.0 - np.cos(angle)) * np.outer(k, k)
+
+
 @dataclass(frozen=True, kw_only=True)
 class HandGeometry:
     """Bone lengths and joint ranges of a right hand, wrist frame, m and rad.
@@ -158,15 +170,23 @@ class SyntheticHand:
         self._bias = rng.normal(0.0, self.calibration_error_m, (N_KEYPOINTS, 3)) if self.calibration_error_m else None
         self._mirror = np.array([1.0, -1.0, 1.0]) if self.side == "left" else np.ones(3)
 
-    def keypoints(self, flexion: float | npt.ArrayLike | str, t: float = 0.0) -> FloatArray:
+    def keypoints(self, flexion: float | npt.ArrayLike | str, t: float = 0.0, *,
+                  thumb_abduction: float = 0.0) -> FloatArray:
         """(21, 3) m wrist-frame keypoints at per-finger ``flexion`` (scalar, (5,) or a grasp name).
 
-        ``t`` (s) is the time the tremor is evaluated at.
+        ``t`` (s) is the time the tremor is evaluated at. ``thumb_abduction`` (rad) turns the
+        thumb out of the palm's plane towards the palm side (palmar abduction, the way a
+        thumb opens in opposition to wrap an object), its bending direction turned with it.
         """
         g = self.geometry
+        directions, bend = g.directions, g.bend
+        if thumb_abduction:
+            turn = thumb_abduction_rotation(directions[0], thumb_abduction)
+            directions, bend = directions.copy(), bend.copy()
+            directions[0], bend[0] = turn @ directions[0], turn @ bend[0]
         angles = np.cumsum(_as_flexion(flexion)[:, None] * g.max_flexion, axis=1)  # (5, 3)
         steps = g.lengths[..., None] * (
-            np.cos(angles)[..., None] * g.directions[:, None, :] + np.sin(angles)[..., None] * g.bend[:, None, :]
+            np.cos(angles)[..., None] * directions[:, None, :] + np.sin(angles)[..., None] * bend[:, None, :]
         )  # (5, 3, 3)
         chain = g.bases[:, None, :] + np.concatenate([np.zeros((N_FINGERS, 1, 3)), np.cumsum(steps, axis=1)], axis=1)
         points = np.concatenate([np.zeros((1, 3)), chain.reshape(-1, 3)], axis=0)
@@ -176,9 +196,10 @@ class SyntheticHand:
             points = points + self._bias
         return points * self._mirror
 
-    def fingertips(self, flexion: float | npt.ArrayLike | str, t: float = 0.0) -> FloatArray:
-        """(5, 3) m wrist-frame fingertips, fingers in ``FINGERS`` order."""
-        return self.keypoints(flexion, t)[TIP_ROWS]
+    def fingertips(self, flexion: float | npt.ArrayLike | str, t: float = 0.0, *,
+                   thumb_abduction: float = 0.0) -> FloatArray:
+        """(5, 3) m wrist-frame fingertips, fingers in ``FINGERS`` order (see :meth:`keypoints`)."""
+        return self.keypoints(flexion, t, thumb_abduction=thumb_abduction)[TIP_ROWS]
 
 
 # A script gives each hand's flexion at time t (s since start): ((5,) left, (5,) right).

@@ -14,6 +14,12 @@ same way under both systems:
   closing, at a person's pace, until contact is seen (or the finger is fully
   closed); a finger that touches stops there.
 
+* when it reaches for an object the other hand holds (a handover), it aims at the
+  object as that hand holds it: the script's wrist poses expect the object as it stood,
+  carried by the other hand's scripted motion since that hand closed on it; the
+  operator sees where it is and how it is turned, and moves its reach, the grasp and
+  what follows by the difference (from the moment the hand takes its open shape for
+  that grasp until it lets go);
 * when a grasp is followed by a lift, it checks at the lift's end that the hand holds
   an object off its rest; if not, it retries: it backs off to where it started its
   approach, with the hand shaped as it was there, and approaches again, aiming its
@@ -70,6 +76,7 @@ class RobotView:
         self._hand = np.array([next((i for i, s in enumerate(SIDES) if n.startswith(f"{s}/hand_")), -1)
                                for n in names])
         self._rest = data.xpos.copy()  # where everything was when the operator first looked
+        self._rest_quat = data.xquat.copy()
         first_joint = model.jnt_type[np.maximum(model.body_jntadr, 0)]
         self._free = (model.body_jntnum > 0) & (first_joint == mujoco.mjtJoint.mjJNT_FREE)  # bodies on a free joint
         self._finger: dict[int, tuple[str, str]] = {}
@@ -115,6 +122,30 @@ class RobotView:
             if self.data.xpos[root][2] - self._rest[root][2] > HELD_M:
                 return True
         return False
+
+    def held_by(self, side: str) -> int | None:
+        """The free object ``side``'s hand holds up now (its root body), else ``None``."""
+        for body in self.touched_objects(side):
+            root = int(self.model.body_rootid[body])
+            if self._free[root] and self.data.xpos[root][2] - self._rest[root][2] > HELD_M:
+                return root
+        return None
+
+    def nearest_free(self, point: FloatArray, instead: Mapping[int, FloatArray]) -> int | None:
+        """The free object (root body) nearest ``point`` (3,) m, objects in ``instead`` taken at its position."""
+        roots = [b for b in np.flatnonzero(self._free & self._object) if self.model.body_rootid[b] == b]
+        if not roots:
+            return None
+        where = np.array([instead.get(int(b), self.data.xpos[b]) for b in roots])
+        return int(roots[int(np.argmin(np.linalg.norm(where - point, axis=1)))])
+
+    def rest_pose(self, body: int) -> Pose:
+        """``world_T_body`` of ``body`` when the operator first looked."""
+        return Pose(self._rest[body].copy(), self._rest_quat[body].copy())
+
+    def pose(self, body: int) -> Pose:
+        """``world_T_body`` of ``body`` now."""
+        return Pose(self.data.xpos[body].copy(), self.data.xquat[body].copy())
 
     def target_shift(self, side: str) -> FloatArray:
         """(3,) m how far (horizontally) the object the hand went for has moved since the start, at most MAX_AIM_M.
@@ -165,6 +196,21 @@ class _Lift:
     checked: int = -1  # the attempt last checked
 
 
+@dataclass
+class _Take:
+    """A grasp of ``side`` whose reach begins when the hand takes its open shape (``shaped_at``, script s).
+
+    If the other hand holds an object then, ``correction`` is ``world_T_seen * world_T_expected^-1``
+    for that object: how the operator moves this hand's script to reach it as it is.
+    """
+
+    side: str
+    shaped_at: float
+    grasp_at: float  # script s the hand closes
+    looked: bool = False
+    correction: Pose | None = None
+
+
 class PractisedOperator(ScriptedOperator):
     """A :class:`ScriptedOperator` that shapes its hand itself and closes until it sees contact.
 
@@ -180,6 +226,7 @@ class PractisedOperator(ScriptedOperator):
         self._extra = {s: np.zeros(N_FINGERS) for s in SIDES}
         self._last_t: dict[str, float] = {}
         self._lifts = self._find_lifts(list(phases))
+        self._takes = self._find_takes(list(phases))
         self._offset = 0.0  # s the script runs behind the clock (retries)
         self._aim: dict[str, tuple[FloatArray, float, float]] = {}  # side -> (shift (3,) m, from, to script s)
         self.retries: list[tuple[float, str]] = []  # (s since the start, side) of each retry
@@ -200,6 +247,50 @@ class PractisedOperator(ScriptedOperator):
             if rise > LIFT_M and self.phase_times[after[0]][2] <= grasp.until:
                 lifts.append(_Lift(side, self.phase_times[before[-1]][1], self.phase_times[after[0]][2], grasp.until))
         return lifts
+
+    def _find_takes(self, phases: list[object]) -> list[_Take]:
+        """For each grasp, the start of the phase that last shaped that hand before it (its reach)."""
+        takes = []
+        for grasp in self._closings:
+            shaped = [k for k in range(grasp.phase) if grasp.side in phases[k].hand]  # type: ignore[attr-defined]
+            if shaped:
+                takes.append(_Take(grasp.side, self.phase_times[shaped[-1]][1], grasp.start))
+        return takes
+
+    def _take_correction(self, side: str, t: float) -> Pose | None:
+        """The correction of ``side``'s script at ``t`` (the latest reach begun), looking once per reach."""
+        current = None
+        for take in self._takes:
+            if take.side != side or t < take.shaped_at:
+                continue
+            if not take.looked:
+                take.looked = True
+                take.correction = self._look_at_held(side, t, take.grasp_at)
+            current = take
+        return None if current is None else current.correction
+
+    def _look_at_held(self, side: str, t: float, grasp_at: float) -> Pose | None:
+        """``world_T_seen * world_T_expected^-1`` of the object the other hand holds now, if ``side``
+        goes for it (of the free objects, it is the nearest to where the script closes ``side``'s hand
+        at ``grasp_at``), else ``None``.
+
+        The script expects the object as it stood at the start, carried since the other hand
+        closed on it by that hand's scripted motion.
+        """
+        other = SIDES[1 - SIDES.index(side)]  # type: ignore[arg-type]
+        body = self.view.held_by(other)
+        closed = [c for c in self._closings if c.side == other and c.start <= t]
+        if body is None or not closed:
+            return None
+        at_grasp = ScriptedOperator.wrist_frame(self, closed[-1].start).pose(other)
+        now = ScriptedOperator.wrist_frame(self, t).pose(other)
+        if at_grasp is None or now is None:
+            return None
+        expected = now.compose(at_grasp.inverse()).compose(self.view.rest_pose(body))
+        palm = ScriptedOperator.wrist_frame(self, grasp_at).pose(side)
+        if palm is None or self.view.nearest_free(palm.pos, {body: expected.pos}) != body:
+            return None
+        return self.view.pose(body).compose(expected.inverse())
 
     # ------------------------------------------------------------ the script's clock, with retries
     def elapsed(self) -> float | None:
@@ -230,13 +321,18 @@ class PractisedOperator(ScriptedOperator):
             return
 
     def wrist_frame(self, t: float, stamp: float | None = None) -> WristFrame:
-        """Both wrists ``t`` s into the script, a retry's wrist aimed after the object it went for.
+        """Both wrists ``t`` s into the script: a reach aimed at an object as the other hand holds it, a retry's wrist
+        aimed after the object it went for.
 
         The aim holds from the approach to the lift's end, then fades out over :data:`AIM_FADE_S`
         (the script's later targets, such as where to put the object, are where they were).
         """
         frame = super().wrist_frame(t, stamp)
         poses = {s: frame.pose(s) for s in SIDES}
+        for side in SIDES:
+            correction = self._take_correction(side, t)
+            if correction is not None and poses[side] is not None:
+                poses[side] = correction.compose(poses[side])
         for side, (shift, start, lifted) in self._aim.items():
             pose = poses[side]
             weight = 1.0 if start <= t < lifted else max(0.0, 1.0 - (t - lifted) / AIM_FADE_S) if t >= lifted else 0.0

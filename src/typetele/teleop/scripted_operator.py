@@ -18,9 +18,11 @@ and the retrieved plan, it acts as a person would with a glove and VR controller
 
 Driving a system without types (the retargeting baseline), the operator is given
 ``human_grasps``: for each type the solution names, the grasp a person would make
-with their own hand on that object (per-finger flexion at a full grasp). It then
-shapes its hand into that grasp, scaled by each phase's closure, instead of aiming
-at the mapper's closure, and says no type commands.
+with their own hand on that object (per-finger flexion at a full grasp, and how far
+the thumb opens in opposition). It then shapes its hand into that grasp, scaled by
+each phase's closure, instead of aiming at the mapper's closure, and says no type
+commands. The thumb takes its opposition as the hand takes the type's shape (also
+while it approaches open), as a person opens the thumb round an object before closing.
 
 All randomness is drawn from ``seed`` when the operator is built: a seed gives the
 same run; different seeds give different, still bounded, runs. Its devices evaluate
@@ -109,6 +111,16 @@ def _clipped_normal(rng: np.random.Generator, std: float, size: int | tuple[int,
     return np.clip(rng.normal(0.0, std, size), -2.5 * std, 2.5 * std) if std > 0 else np.zeros(size)
 
 
+def _human_grasp_vector(type_id: str, grasp: Sequence[float]) -> FloatArray:
+    """A human grasp checked: (5,) flexion clipped to [0, 1], then the thumb's abduction (rad) if given."""
+    v = np.asarray(grasp, dtype=np.float64).ravel()
+    if v.shape not in ((N_FINGERS,), (N_FINGERS + 1,)) or not np.all(np.isfinite(v)):
+        raise TypeteleError(f"the human grasp for {type_id!r} must be {N_FINGERS} finite flexions, optionally "
+                            f"followed by the thumb's abduction in rad; got {v.tolist()}")
+    v[:N_FINGERS] = np.clip(v[:N_FINGERS], 0.0, 1.0)
+    return v
+
+
 class ScriptedOperator:
     """A human-like operator following ``phases`` (a task's solution) and ``plan``.
 
@@ -120,8 +132,9 @@ class ScriptedOperator:
         seed: draws every variation.
         config: how human.
         clock: the session clock, s.
-        human_grasps: type id -> (5,) the human flexion a person uses on that type's object
-            (see the module docstring); ``None`` aims the interpolation mapper's closures.
+        human_grasps: type id -> the human grasp a person uses on that type's object: (5,)
+            flexion, optionally followed by the thumb's palmar abduction in rad (see the
+            module docstring); ``None`` aims the interpolation mapper's closures.
         corrections: say "switch ..." where the plan's type is not the solution's.
     """
 
@@ -134,7 +147,7 @@ class ScriptedOperator:
         self.library, self.plan, self.seed = library, plan, seed
         self.corrections = corrections
         self.human_grasps = None if human_grasps is None else {
-            k: np.clip(np.asarray(v, dtype=np.float64), 0.0, 1.0) for k, v in human_grasps.items()}
+            k: _human_grasp_vector(k, v) for k, v in human_grasps.items()}
         self.clock = clock or time.monotonic
         rng = np.random.default_rng(seed)
         scale = rng.uniform(*self.config.hand_scale)
@@ -194,6 +207,7 @@ class ScriptedOperator:
         slowness = rng.uniform(*cfg.slowness)
         wrist: dict[str, list[Segment[Pose]]] = {s: [] for s in SIDES}
         close: dict[str, list[Segment[FloatArray]]] = {s: [] for s in SIDES}
+        thumb: dict[str, list[Segment[FloatArray]]] = {s: [] for s in SIDES}
         said: list[SaidCommand] = []
         self.phase_times: list[tuple[str, float, float]] = []
         self.reactions: list[float] = []
@@ -235,13 +249,17 @@ class ScriptedOperator:
                     noise = _clipped_normal(rng, cfg.closure_noise, N_FINGERS)
                     closure = np.clip(closure + np.where(closure >= FULL_GRASP, np.abs(noise), noise), 0.0, 1.0)
                 if self.human_grasps is not None:
-                    closure = closure * self._human_grasp(goal.type_id)  # type: ignore[attr-defined]
+                    grasp = self._human_grasp(goal.type_id)  # type: ignore[attr-defined]
+                    closure = closure * grasp[:N_FINGERS]
+                    abduction = grasp[N_FINGERS:N_FINGERS + 1] if len(grasp) > N_FINGERS else np.zeros(1)
+                    thumb[side].append(Segment(t, cfg.close_fraction * duration, abduction))
                 close[side].append(Segment(t, cfg.close_fraction * duration, closure))
             t += duration
         self.duration_s = t + cfg.tail_s
         self.commands = said
         self.wrist_paths = {s: PosePath(start[s], wrist[s]) for s in SIDES}
         self.closure_paths = {s: ClosurePath(np.zeros(N_FINGERS), close[s]) for s in SIDES}
+        self.abduction_paths = {s: ClosurePath(np.zeros(1), thumb[s]) for s in SIDES}
         self._tremor_freq = rng.uniform(8.0, 12.0, (2, 3))
         self._tremor_phase = rng.uniform(0.0, 2 * np.pi, (2, 3))
 
@@ -278,13 +296,18 @@ class ScriptedOperator:
 
     def hand_frame(self, t: float, stamp: float | None = None) -> HandFrame:
         """Both synthetic hands ``t`` s into the script (timestamped ``stamp``, default ``t``)."""
-        tips = {s: self.hands[s].fingertips(self.flexion(s, t), t) if s in self.hands_used else None for s in SIDES}
+        tips = {s: self.hands[s].fingertips(self.flexion(s, t), t, thumb_abduction=self.thumb_abduction(s, t))
+                if s in self.hands_used else None for s in SIDES}
         return HandFrame.from_hands(t if stamp is None else stamp, left=tips["left"], right=tips["right"])
 
     def flexion(self, side: str, t: float) -> FloatArray:
         """(5,) the human flexion of ``side`` ``t`` s into the script."""
         path = self.closure_paths[side](t)
         return path if self.human_grasps is not None else self.flexion_for(side, path)
+
+    def thumb_abduction(self, side: str, t: float) -> float:
+        """rad the ``side`` thumb is opened in opposition ``t`` s into the script (0 under types)."""
+        return float(self.abduction_paths[side](t)[0])
 
     def wrist_frame(self, t: float, stamp: float | None = None) -> WristFrame:
         """Both wrists ``world_T_palm`` ``t`` s into the script."""
