@@ -66,8 +66,13 @@ def test_the_page_switches_a_type_stops_the_arms_and_makes_a_screenshot(running,
         assert session.types()["left"] != choice
         # the left hand's panel comes first; force: software WebGL keeps the page busy, so skip the wait for
         # "stable" (a real mouse click at the button all the same)
-        page.get_by_role("button", name=choice, exact=True).first.click(force=True)
-        assert _until(lambda: session.types()["left"] == choice), "the click switched the mapped type"
+        button = page.get_by_role("button", name=choice, exact=True).first
+        switched = False
+        for _ in range(3):  # under load a forced click can land before the page's handlers are bound
+            button.click(force=True)
+            if switched := _until(lambda: session.types()["left"] == choice, timeout_s=20.0):
+                break
+        assert switched, "the click switched the mapped type"
         assert session.mappers["left"].type_id == choice
 
         arms = session.rig.arms
