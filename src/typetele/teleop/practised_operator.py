@@ -17,9 +17,9 @@ same way under both systems:
 * when it reaches for an object the other hand holds (a handover), it aims at the
   object as that hand holds it: the script's wrist poses expect the object as it stood,
   carried by the other hand's scripted motion since that hand closed on it; the
-  operator sees where it is and how it is turned, and moves its reach, the grasp and
-  what follows by the difference (from the moment the hand takes its open shape for
-  that grasp until it lets go);
+  operator looks once, when that hand takes its open shape for the grasp, at where the
+  object is and how it is turned, and moves the rest of that hand's script (the reach,
+  the grasp and what follows, until its next reach) by the difference;
 * when a grasp is followed by a lift, it checks at the lift's end that the hand holds
   an object off its rest; if not, it retries: it backs off to where it started its
   approach, with the hand shaped as it was there, and approaches again, aiming its
