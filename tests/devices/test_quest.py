@@ -243,8 +243,8 @@ def test_every_connection_needs_the_session_token(quest: QuestWristInput) -> Non
     assert _refused(base) == 1008  # none at all: the first message must be a hello with the token
     with connect(base) as ws:  # a wrong one in the hello
         ws.send(json.dumps({"type": "hello", "version": PROTOCOL_VERSION, "token": "wrong"}))
-        ws.send(_frame())
         with pytest.raises(Exception, match="1008"):
+            ws.send(_frame())  # the server may have closed already (then this send raises), else the recv does
             ws.recv(timeout=5)
     assert quest.counters["refused_token"] == 4 and quest.status().frames == 0
     with connect(base) as ws:  # the right one in the hello admits, as the token in the URL does
