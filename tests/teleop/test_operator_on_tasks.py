@@ -7,7 +7,7 @@ gets; ``tests/experiment/test_trials.py`` checks that across processes.
 
 Single trials are not all successes: on tuning seeds 0-9 the practised operator sprays the
 plant in 2 of 10 trials (the index stalls short of the trigger's travel), and Table 1 (seeds
-1000+) has spray at 60% and the new scissors at 20% (see docs/experiment.md), so requiring
+1000+) has spray at 60% and the new scissors at 10% (see docs/experiment.md), so requiring
 every task at one seed would either fail or need a seed picked because it passes. Instead
 every trial must run and explain itself, and the operator must complete
 :data:`MIN_COMPLETED` of the nine tasks: a regression in the session, the mapping or the
