@@ -19,6 +19,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import numpy.typing as npt
 
+from typetele.core.rotations import quat_from_rotvec, quat_to_matrix
 from typetele.devices.hand_input import N_FINGERS, HandFrame, InputStatus
 from typetele.errors import TypeteleError, UnknownNameError
 from typetele.robots.fingers import FINGERS, Side
@@ -46,9 +47,7 @@ def thumb_abduction_rotation(thumb: FloatArray, angle: float) -> FloatArray:
     norm = float(np.linalg.norm(axis))
     if norm < 1e-9 or not np.isfinite(angle):
         raise TypeteleError(f"thumb abduction needs a thumb out of the palm normal and a finite angle, got {angle}")
-    k = axis / norm
-    cross = np.array([[0.0, -k[2], k[1]], [k[2], 0.0, -k[0]], [-k[1], k[0], 0.0]])
-    return np.cos(angle) * np.eye(3) + np.sin(angle) * cross + (1.0 - np.cos(angle)) * np.outer(k, k)
+    return quat_to_matrix(quat_from_rotvec(axis / norm * angle))
 
 
 @dataclass(frozen=True, kw_only=True)

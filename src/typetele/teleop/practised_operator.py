@@ -115,13 +115,8 @@ class RobotView:
         hinged to the world (a box's lid) cannot be lifted off its rest, it turns about its hinge,
         so touching it is holding it.
         """
-        for body in self.touched_objects(side):
-            root = int(self.model.body_rootid[body])
-            if not self._free[root]:
-                return True
-            if self.data.xpos[root][2] - self._rest[root][2] > HELD_M:
-                return True
-        return False
+        hinged = any(not self._free[self.model.body_rootid[b]] for b in self.touched_objects(side))
+        return hinged or self.held_by(side) is not None
 
     def held_by(self, side: str) -> int | None:
         """The free object ``side``'s hand holds up now (its root body), else ``None``."""
