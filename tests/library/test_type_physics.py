@@ -237,3 +237,27 @@ def test_a_hand_with_its_palm_fused_into_the_world_builds_as_one_hand() -> None:
         if scene.model.geom_bodyid[c.geom1] in hand.labels and scene.model.geom_bodyid[c.geom2] in hand.labels
     ]
     assert own == []
+
+
+@pytest.mark.parametrize("hand_name", ["shadow_right", "shadow_left", "inspire_right", "inspire_left", "allegro_right"])
+def test_every_joint_reaches_its_target_in_a_physics_scene(hand_name: str) -> None:
+    """Hands are servoed as in the bimanual world: one servo a joint, a mimic joint following its
+    leader. The Shadow model's own tendon actuators, left in, held each finger's two distal joints
+    0.2-0.6 rad short of every posture; the Inspire's phalanges rang without a rotor inertia. (LEAP
+    keeps its own servos and zero rotor inertia, and its thumb tip rings past -0.2 rad: not tested.)"""
+    from typetele.library.physics import HandPlacement, build_physics_scene
+    from typetele.library.transfer import joint_coupling, open_posture
+    from typetele.robots import load_hand
+
+    hand = load_hand(hand_name)
+    coupling = joint_coupling(hand)
+    bent = coupling.joints(coupling.u_limits[:, 0] + 0.35 * (coupling.u_limits[:, 1] - coupling.u_limits[:, 0]))
+    scene = build_physics_scene([HandPlacement(hand_name)])
+    placed = scene.hands[0]
+    assert len(placed.actuated) == len(coupling.free) + sum(1 for j in range(hand.n_joints)
+                                                            if j not in coupling.free and j not in coupling.followers)
+    scene.reset([open_posture(hand)])
+    scene.command(0, bent)
+    scene.step(1.0)
+    error = np.abs(scene.data.qpos[placed.qpos] - bent)
+    assert error.max() < 0.05, dict(zip(hand.joint_names, np.round(error, 3), strict=True))

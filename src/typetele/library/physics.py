@@ -24,7 +24,7 @@ from typetele.library.schema import HoldBody, Part
 from typetele.library.shapes import shape_geoms, shape_volume
 from typetele.robots.hands import HandModel, build_hand_spec, load_hand
 from typetele.sim import constants as C
-from typetele.sim.hand_physics import tune_hand
+from typetele.sim.hand_physics import servo_every_joint, tune_hand
 
 FloatArray = npt.NDArray[np.float64]
 IDENTITY_QUAT = (1.0, 0.0, 0.0, 0.0)
@@ -62,7 +62,8 @@ class PlacedHand:
     prefix: str
     qpos: npt.NDArray[np.int64]  # (n_joints,) qpos addresses, hand joint order
     dofs: npt.NDArray[np.int64]
-    actuators: npt.NDArray[np.int64]  # (n_joints,) actuator ids
+    actuators: npt.NDArray[np.int64]  # (k,) actuator ids of the servoed joints
+    actuated: npt.NDArray[np.int64]  # (k,) their indices in the hand's joint order (a mimic joint has none)
     labels: dict[int, str]  # body id -> finger name or PALM
     palm_body: int
     wrist_qpos: npt.NDArray[np.int64] = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
@@ -91,14 +92,14 @@ class PhysicsScene:
         self.support(False)
         for hand, q in zip(self.hands, postures, strict=True):
             self.data.qpos[hand.qpos] = q
-            self.data.ctrl[hand.actuators] = q
+            self.data.ctrl[hand.actuators] = np.asarray(q)[hand.actuated]
         self.model.opt.gravity[:] = 0.0
         mujoco.mj_forward(self.model, self.data)
 
     def command(self, index: int, q: FloatArray) -> None:
         """PD targets of hand ``index``, rad in its joint order (clipped to its limits)."""
         hand = self.hands[index]
-        self.data.ctrl[hand.actuators] = hand.model.clip(np.asarray(q, dtype=float))
+        self.data.ctrl[hand.actuators] = hand.model.clip(np.asarray(q, dtype=float))[hand.actuated]
 
     def command_wrist(self, index: int, offset: FloatArray) -> None:
         """Target of a movable hand's wrist: offset (3,) m from its placement, scene axes."""
@@ -201,21 +202,31 @@ def transformed(part: Part, pos: Sequence[float], quat: Sequence[float]) -> Part
 def body_in_hand(body: HoldBody, hand: HandModel) -> HoldBody:
     """A hold body stored in the right palm frame, in ``hand``'s palm frame (mirrored for a left
     hand: positions reflected across the x-z plane, a hinge axis as the pseudo-vector it is; on
-    another hand than LEAP carried by :func:`typetele.library.transfer.palm_map`)."""
+    another hand than LEAP carried by :func:`typetele.library.transfer.palm_map`, then moved out of
+    the palm as one rigid body until the open hand clears it as LEAP's did,
+    :func:`typetele.library.open_clearance.clearance_shift`)."""
+    from typetele.library.open_clearance import clearance_shift
+    from typetele.library.posture_scene import mapped_object, mirrored_object
     from typetele.library.transfer import palm_map
 
     mapping = palm_map(hand.name)
     if hand.spec.side != "left" and mapping is None:
         return body
+    mapped = [mapped_object(p, hand) for p in body.parts]  # type: ignore[arg-type]
+    shift = np.zeros(3)
+    if mapping is not None:
+        stored = [mirrored_object(p) if hand.spec.side == "left" else p for p in body.parts]  # type: ignore[arg-type]
+        shift = clearance_shift(hand.name, stored, mapped)
+    parts = tuple(dataclasses.replace(p, pos=tuple(float(v) for v in np.asarray(p.pos) + shift)) for p in mapped)
     hinge = body.hinge
     if hinge is not None:
         pos, axis = np.asarray(hinge.pos, dtype=float), np.asarray(hinge.axis, dtype=float)
         if hand.spec.side == "left":
             pos, axis = pos * (1.0, -1.0, 1.0), axis * (-1.0, 1.0, -1.0)
         if mapping is not None:
-            pos, axis = mapping.point(pos), mapping.rotation @ axis
+            pos, axis = mapping.point(pos) + shift, mapping.rotation @ axis
         hinge = dataclasses.replace(hinge, pos=tuple(float(v) for v in pos), axis=tuple(float(v) for v in axis))
-    return dataclasses.replace(body, parts=tuple(part_in_hand(p, hand) for p in body.parts), hinge=hinge)
+    return dataclasses.replace(body, parts=parts, hinge=hinge)  # type: ignore[arg-type]
 
 
 def body_transformed(body: HoldBody, pos: Sequence[float], quat: Sequence[float]) -> HoldBody:
@@ -281,29 +292,11 @@ def add_test_body(spec: mujoco.MjSpec, body: HoldBody, name: str, parent: mujoco
         )
 
 
-def _ensure_actuators(spec: mujoco.MjSpec, hand: HandModel) -> None:
-    """A position actuator on every hand joint that has none (the LEAP models have all)."""
-    driven = {a.target for a in spec.actuators if a.trntype == mujoco.mjtTrn.mjTRN_JOINT}
-    for joint in hand.joint_names:
-        if joint not in driven:
-            low, high = hand.joint_limits[hand.joint_index(joint)]
-            spec.add_actuator(
-                name=f"{joint}_pd",
-                target=joint,
-                trntype=mujoco.mjtTrn.mjTRN_JOINT,
-                gaintype=mujoco.mjtGain.mjGAIN_FIXED,
-                biastype=mujoco.mjtBias.mjBIAS_AFFINE,
-                gainprm=[C.HAND_KP] + [0.0] * 9,
-                biasprm=[0.0, -C.HAND_KP, -C.HAND_KV] + [0.0] * 7,
-                ctrlrange=[low, high],
-                ctrllimited=mujoco.mjtLimited.mjLIMITED_TRUE,
-            )
-
-
 def _place_hand(spec: mujoco.MjSpec, index: int, placement: HandPlacement) -> str:
     hand = load_hand(placement.hand)
     child = build_hand_spec(placement.hand)
-    _ensure_actuators(child, hand)
+    if hand.spec.family != "leap":  # servoed as in the bimanual world: one servo a joint, mimic joints follow
+        servo_every_joint(child, placement.hand)
     tune_hand(child)
     child.option.impratio = spec.option.impratio  # the scene's options win on attach; say so quietly
     child.option.cone = spec.option.cone
@@ -373,7 +366,8 @@ def _resolve_hand(model: mujoco.MjModel, placement: HandPlacement, prefix: str) 
         prefix=prefix,
         qpos=np.array([model.jnt_qposadr[j] for j in joints]),
         dofs=np.array([model.jnt_dofadr[j] for j in joints]),
-        actuators=np.array([by_joint[j] for j in joints]),
+        actuators=np.array([by_joint[j] for j in joints if j in by_joint], dtype=np.int64),
+        actuated=np.array([i for i, j in enumerate(joints) if j in by_joint], dtype=np.int64),
         labels=labels,
         palm_body=model.body(prefix + (FUSED_PALM if hand.spec.palm_body == "world" else hand.model.body(1).name)).id,
     )

@@ -25,14 +25,27 @@ def mirrored_object(obj: RepresentativeObject) -> RepresentativeObject:
     return dataclasses.replace(obj, pos=(x, -y, z), quat=(w, -qx, qy, -qz))
 
 
-def object_for_hand(obj: RepresentativeObject, hand: HandModel) -> RepresentativeObject:
-    """Objects are stored in the right LEAP hand's palm frame; left hands get the mirror image,
-    other hands the LEAP palm frame's map onto theirs (:func:`typetele.library.transfer.palm_map`)."""
+def mapped_object(obj: RepresentativeObject, hand: HandModel) -> RepresentativeObject:
+    """An object stored in the right LEAP hand's palm frame, in ``hand``'s: mirrored for a left hand,
+    carried by the LEAP palm frame's map onto another hand's (:func:`typetele.library.transfer.palm_map`)."""
     from typetele.library.transfer import palm_map
 
     placed = mirrored_object(obj) if hand.spec.side == "left" else obj
     mapping = palm_map(hand.name)
     return placed if mapping is None else mapping.placed(placed)
+
+
+def object_for_hand(obj: RepresentativeObject, hand: HandModel) -> RepresentativeObject:
+    """:func:`mapped_object`, then on a smaller hand than LEAP moved out of the palm as far as it must
+    to clear the open hand as it cleared LEAP's (:mod:`typetele.library.open_clearance`)."""
+    from typetele.library.open_clearance import clearance_shift
+
+    mapped = mapped_object(obj, hand)
+    if mapped is obj or hand.spec.family == "leap":
+        return mapped
+    stored = mirrored_object(obj) if hand.spec.side == "left" else obj
+    shift = clearance_shift(hand.name, [stored], [mapped])
+    return dataclasses.replace(mapped, pos=tuple(float(v) for v in np.asarray(mapped.pos) + shift))
 
 
 @dataclass(eq=False)

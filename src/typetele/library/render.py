@@ -269,13 +269,13 @@ def render_views(
 def type_parts(kind: ManipulationType, hand_name: str, role: str | None = None, library_vectors=None) -> list[Part]:
     """The objects a picture of ``kind`` on ``hand_name`` shows, in that hand's palm frame: the first
     hold test's bodies, else the design objects, else the function test's fixture."""
-    from typetele.library.physics import part_in_hand
+    from typetele.library.physics import body_in_hand, part_in_hand
     from typetele.robots.hands import load_hand
 
     hand = load_hand(hand_name)
     chosen = kind.roles[role] if role else kind.role_for(hand.spec.side)
-    if chosen.holds:
-        return [part_in_hand(p, hand) for b in chosen.holds[0].bodies for p in b.parts]
+    if chosen.holds:  # each body placed whole: its parts move together
+        return [p for b in chosen.holds[0].bodies for p in body_in_hand(b, hand).parts]
     stored = [Part(shape=o.shape, size=o.size, pos=o.pos, quat=o.quat) for o in chosen.objects if o.shape != "none"]
     if not stored and kind.function is not None:
         from typetele.library.function_test import function_fixture_parts

@@ -55,6 +55,12 @@ HAND_MOUNT_POS: dict[Side, np.ndarray] = {
 HAND_KP = 6.0  # N m / rad
 HAND_KV = 0.1  # N m s / rad
 HAND_TORQUE_LIMIT = 1.2  # N m per joint (the reported effort saturates here)
+# kg m^2: rotor inertia given to every joint of a hand family whose model has none and whose links
+# ring apart at the servo's torque limit at the 2 ms step without it (the Inspire's phalanges; the
+# value is the Shadow model's own). LEAP's thumb tip rings too when told past -0.2 rad, but LEAP,
+# like Allegro (whose scripted pick-and-place drops the ball with it), keeps its model's zero: the
+# task proofs and Tables 1-2 were measured on those.
+HAND_ARMATURE: dict[str, float] = {"inspire": 2e-4}
 HAND_FRICTION = 1.0  # sliding friction of every hand geom (rubber-covered pads)
 
 # ---------------------------------------------------------------- camera (RealSense L515)

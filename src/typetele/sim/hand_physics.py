@@ -37,3 +37,30 @@ def tune_hand(
     for body in hand.bodies[1:]:
         body.gravcomp = 1.0
     return hand
+
+
+def servo_every_joint(hand: mujoco.MjSpec, name: str) -> None:
+    """Replace the actuators of hand model ``name`` with one position servo ``<joint>_act`` per joint.
+
+    A joint that follows another by an equality (a mimic joint) gets none: it follows. A joint
+    outside the fingers (a wrist) is servoed too, and the postures hold it at 0. Every joint of a
+    family in :data:`~typetele.sim.constants.HAND_ARMATURE` gets that rotor inertia. A model's own
+    actuators on tendons (the Shadow's, each driving a finger's two distal joints together) go:
+    the postures set every joint, so each joint gets its own servo.
+    """
+    from typetele.library.transfer import joint_coupling
+    from typetele.robots.hands import load_hand
+
+    model = load_hand(name)
+    for actuator in list(hand.actuators):
+        hand.delete(actuator)
+    followers = joint_coupling(model).followers
+    for j, joint in enumerate(model.joint_names):
+        spec_joint = hand.joint(joint)
+        spec_joint.armature = max(float(spec_joint.armature), C.HAND_ARMATURE.get(model.spec.family, 0.0))
+        if j in followers:
+            continue
+        low, high = model.joint_limits[j]
+        hand.add_actuator(name=f"{joint}_act", target=joint, trntype=mujoco.mjtTrn.mjTRN_JOINT,
+                          ctrlrange=[low, high], ctrllimited=mujoco.mjtLimited.mjLIMITED_TRUE,
+                          gaintype=mujoco.mjtGain.mjGAIN_FIXED, biastype=mujoco.mjtBias.mjBIAS_AFFINE)

@@ -13,7 +13,7 @@ from typetele.robots.arm import FLANGE_SITE, build_arm_spec
 from typetele.robots.fingers import SIDES, Side
 from typetele.robots.hands import build_hand_spec
 from typetele.sim import constants as C
-from typetele.sim.hand_physics import tune_hand
+from typetele.sim.hand_physics import servo_every_joint, tune_hand
 
 CAMERA_NAME = "l515"
 WRIST_SITE = "wrist"  # site at each palm frame; the arm's tool frame
@@ -80,28 +80,6 @@ def _match_options(spec: mujoco.MjSpec) -> None:
     spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
 
 
-def _servo_every_joint(hand: mujoco.MjSpec, name: str) -> None:
-    """Replace a hand's own actuators with one position servo ``<joint>_act`` per joint.
-
-    A joint that follows another by an equality (a mimic joint) gets none: it follows. A joint
-    outside the fingers (a wrist) is servoed too, and the postures hold it at 0.
-    """
-    from typetele.library.transfer import joint_coupling
-    from typetele.robots.hands import load_hand
-
-    model = load_hand(name)
-    for actuator in list(hand.actuators):
-        hand.delete(actuator)
-    followers = joint_coupling(model).followers
-    for j, joint in enumerate(model.joint_names):
-        if j in followers:
-            continue
-        low, high = model.joint_limits[j]
-        hand.add_actuator(name=f"{joint}_act", target=joint, trntype=mujoco.mjtTrn.mjTRN_JOINT,
-                          ctrlrange=[low, high], ctrllimited=mujoco.mjtLimited.mjLIMITED_TRUE,
-                          gaintype=mujoco.mjtGain.mjGAIN_FIXED, biastype=mujoco.mjtBias.mjBIAS_AFFINE)
-
-
 def _palm_alignment(name: str) -> tuple[np.ndarray, np.ndarray]:
     """Pose (pos, wxyz) of hand ``name``'s palm frame in the LEAP palm frame of its side.
 
@@ -129,7 +107,7 @@ def _hand_spec(side: Side, family: str = "leap") -> mujoco.MjSpec:
     spec_info = hand_spec(name)
     hand = build_hand_spec(name)
     if family != "leap":
-        _servo_every_joint(hand, name)
+        servo_every_joint(hand, name)
     tune_hand(hand)
     _match_options(hand)
     if family != "leap":
