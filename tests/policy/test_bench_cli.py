@@ -88,3 +88,26 @@ def test_the_collector_records_only_successful_demonstrations(tmp_path: Path) ->
         assert result.complete and "demonstration 1/1 recorded" in said[-1]
     else:
         assert not result.complete and "the trial failed; not recorded" in said[-1]
+
+
+def test_the_collector_stops_once_the_seeds_left_cannot_make_up_the_rest(tmp_path: Path) -> None:
+    """A system whose every trial fails (the trial replaced by a refusal: a test double for a system
+    that cannot do the task) is given up on as soon as the seeds left are fewer than the demonstrations
+    missing, not after every one of its ``max_attempts``."""
+    from typetele.policy.demos import DemoCollector, DemoSettings
+
+    from .conftest import PICK_PLACE_PLAN
+
+    class Hopeless(DemoCollector):
+        def screen(self, task: str, system: str, seed: int) -> bool:
+            return False
+
+    said: list[str] = []
+    collector = Hopeless({"pick_place": PICK_PLACE_PLAN}, DemoSettings(width=160, height=120))
+    try:
+        result = collector.collect("pick_place", "retargeting", 3, tmp_path / "d.zarr", seed=10, max_attempts=5,
+                                   log=said.append)
+    finally:
+        collector.close()
+    assert result.tried == [10, 11, 12] and not result.complete
+    assert "cannot make up 3, stopping" in said[-1]

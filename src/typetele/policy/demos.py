@@ -6,8 +6,8 @@ no camera, deterministic), and a seed whose trial succeeded is run again with th
 camera and the recorder (:func:`typetele.teleop.episode.operator_session` and
 :func:`~typetele.teleop.episode.run_episode`, ending at the success as a person would)
 into the store. An episode whose recorded run did not succeed after all is discarded.
-Seeds ``seed, seed + 1, ...`` are tried until ``n`` demonstrations are recorded or
-``max_attempts`` seeds have been tried.
+Seeds ``seed, seed + 1, ...`` are tried until ``n`` demonstrations are recorded, or until
+the seeds left of ``max_attempts`` are too few to make up the rest (then it stops early and says so).
 """
 
 from __future__ import annotations
@@ -161,6 +161,11 @@ class DemoCollector:
         try:
             for k in range(attempts):
                 if result.complete:
+                    break
+                missing = n - len(result.demo_seeds)
+                if missing > attempts - k:
+                    say(f"{task} {system}: {len(result.demo_seeds)}/{n} demonstrations after {k} seeds; the "
+                        f"{attempts - k} seeds left of {attempts} cannot make up {missing}, stopping")
                     break
                 trial_seed = seed + k
                 result.tried.append(trial_seed)
