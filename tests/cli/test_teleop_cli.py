@@ -93,7 +93,9 @@ def test_voice_transcribes_a_spoken_file_and_shows_the_command(tmp_path):
         pytest.skip("no Whisper model here (pip install 'typetele[voice-test]')")
     wav = tmp_path / "said.wav"
     phrase = "switch right to thick cylinder grasp"
-    subprocess.run(["espeak-ng", "-s", "140", "-w", str(wav), phrase], check=True, timeout=30)
+    # 130 words a minute: at 140, Whisper tiny (greedy) heard "Which right to ..." on an AMD EPYC
+    # though not on the machine the test was written on (its kernels differ by CPU)
+    subprocess.run(["espeak-ng", "-s", "130", "-w", str(wav), phrase], check=True, timeout=30)
     result = runner.invoke(app, ["voice", "--file", str(wav), "--json"])
     assert result.exit_code == 0, result.output
     payload = json.loads(result.output.strip().splitlines()[-1])

@@ -73,7 +73,9 @@ def test_real_speech_offline(tmp_path, library_or_skip, phrase, action):
     from typetele.voice.grammar import CommandGrammar
 
     wav = tmp_path / "said.wav"
-    subprocess.run(["espeak-ng", "-s", "140", "-w", str(wav), phrase], check=True, timeout=30)
+    # 130 words a minute: at 140, Whisper tiny (greedy) heard "Which right to ..." on an AMD EPYC
+    # though not on the machine the test was written on (its kernels differ by CPU)
+    subprocess.run(["espeak-ng", "-s", "130", "-w", str(wav), phrase], check=True, timeout=30)
     text = FasterWhisperTranscriber(models.get_model_path()).transcribe(wav)
     command = CommandGrammar(library_or_skip).parse(text)
     assert command.action == action, text
