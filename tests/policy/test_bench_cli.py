@@ -68,21 +68,28 @@ def test_a_system_without_its_demonstrations_gets_a_dash() -> None:
     assert table[3] == "| Use Scissors | retargeting | - | - | 0 | - | - |"
 
 
-@pytest.mark.slow
-def test_the_collector_records_only_successful_demonstrations(tmp_path: Path) -> None:
-    """The baseline on pick_place seed 0: its trial (the experiment's own path) decides whether it is recorded."""
+def _collect(path: Path, n: int, *, seed: int, max_attempts: int, collector_class=None):  # type: ignore[no-untyped-def]
+    """``collect`` of pick_place with the baseline into ``path``: (the collection, what it said)."""
     from typetele.policy.demos import DemoCollector, DemoSettings
-    from typetele.record.reader import DatasetReader
 
     from .conftest import PICK_PLACE_PLAN
 
     said: list[str] = []
-    collector = DemoCollector({"pick_place": PICK_PLACE_PLAN}, DemoSettings(width=160, height=120))
+    collector = (collector_class or DemoCollector)({"pick_place": PICK_PLACE_PLAN}, DemoSettings(width=160, height=120))
     try:
-        result = collector.collect("pick_place", "retargeting", 1, tmp_path / "d.zarr", seed=0, max_attempts=1,
+        result = collector.collect("pick_place", "retargeting", n, path, seed=seed, max_attempts=max_attempts,
                                    log=said.append)
     finally:
         collector.close()
+    return result, said
+
+
+@pytest.mark.slow
+def test_the_collector_records_only_successful_demonstrations(tmp_path: Path) -> None:
+    """The baseline on pick_place seed 0: its trial (the experiment's own path) decides whether it is recorded."""
+    from typetele.record.reader import DatasetReader
+
+    result, said = _collect(tmp_path / "d.zarr", 1, seed=0, max_attempts=1)
     assert result.tried == [0] and DatasetReader(tmp_path / "d.zarr").num_episodes == len(result.demo_seeds)
     if result.demo_seeds:  # the baseline succeeded: one whole, successful episode
         assert result.complete and "demonstration 1/1 recorded" in said[-1]
@@ -94,20 +101,12 @@ def test_the_collector_stops_once_the_seeds_left_cannot_make_up_the_rest(tmp_pat
     """A system whose every trial fails (the trial replaced by a refusal: a test double for a system
     that cannot do the task) is given up on as soon as the seeds left are fewer than the demonstrations
     missing, not after every one of its ``max_attempts``."""
-    from typetele.policy.demos import DemoCollector, DemoSettings
-
-    from .conftest import PICK_PLACE_PLAN
+    from typetele.policy.demos import DemoCollector
 
     class Hopeless(DemoCollector):
         def screen(self, task: str, system: str, seed: int) -> bool:
             return False
 
-    said: list[str] = []
-    collector = Hopeless({"pick_place": PICK_PLACE_PLAN}, DemoSettings(width=160, height=120))
-    try:
-        result = collector.collect("pick_place", "retargeting", 3, tmp_path / "d.zarr", seed=10, max_attempts=5,
-                                   log=said.append)
-    finally:
-        collector.close()
+    result, said = _collect(tmp_path / "d.zarr", 3, seed=10, max_attempts=5, collector_class=Hopeless)
     assert result.tried == [10, 11, 12] and not result.complete
     assert "cannot make up 3, stopping" in said[-1]
