@@ -76,14 +76,18 @@ def test_demo_config_refuses_an_unknown_hand_family() -> None:
     with pytest.raises(TypeteleError, match="allegro"):
         DemoConfig(hand="robotiq")
     assert DemoConfig(hand="allegro").hand == "allegro"
+    with pytest.raises(TypeteleError, match=r"24 joints.*holds 16 a hand.*allegro, leap"):
+        DemoConfig(hand="shadow")  # it ran, and recorded not one frame
     assert mujoco.mjVERSION_HEADER > 0
 
 
-def test_allegro_picks_the_ball_and_places_it_in_the_basket() -> None:
-    """The pick-and-place task's scripted solution, in physics, with Allegro hands on its transferred postures
-    (its thumb comes in more open than LEAP's, see ``pick_place.APPROACH_THUMB``)."""
+@pytest.mark.parametrize("family", ["allegro", "shadow"])
+def test_another_hand_picks_the_ball_and_places_it_in_the_basket(family: str) -> None:
+    """The pick-and-place task's scripted solution, in physics, with Allegro or Shadow hands on their
+    transferred postures (Allegro's thumb and Shadow's fingers come in more open than LEAP's, see
+    ``pick_place.APPROACH_THUMB`` and ``APPROACH_FINGERS``)."""
     from typetele.sim.scripted import ScriptedRunner
     from typetele.sim.tasks import make_task
 
-    result = ScriptedRunner(make_task("pick_place"), hand="allegro").run(0)
+    result = ScriptedRunner(make_task("pick_place"), hand=family).run(0)
     assert result.success, result

@@ -25,7 +25,8 @@ def demo(
     backend: str = typer.Option("offline", "--backend", help="Retrieval backend: offline or openai."),
     video: bool = typer.Option(True, "--video/--no-video", help="Write an mp4 per episode."),
     json_output: bool = typer.Option(True, "--json/--no-json", help="End with one JSON line of the summary."),
-    hand: str = typer.Option("leap", "--hand", help="Robot hand family on both arms: leap, allegro or shadow."),
+    hand: str = typer.Option("leap", "--hand", help="Robot hand family on both arms: leap or allegro "
+                                                   "(a recording holds 16 joints a hand; shadow has 24)."),
 ) -> None:
     """Retrieve the task's plan, teleoperate it with a scripted operator (headless), record and summarise."""
     with user_errors():

@@ -27,6 +27,19 @@ def sim_hand_families() -> tuple[str, ...]:
     return tuple(sorted({s.family for s in HANDS.values() if s.palm_body != "world"}))
 
 
+def _check_recordable(family: str, families: tuple[str, ...]) -> None:
+    """Refuse a hand family whose joints do not fit the recording layout, before anything is loaded."""
+    from typetele.record.frame import N_HAND_JOINTS
+    from typetele.robots.hands import load_hand
+
+    joints = load_hand(f"{family}_right").n_joints
+    if joints != N_HAND_JOINTS:
+        fitting = [f for f in families if load_hand(f"{f}_right").n_joints == N_HAND_JOINTS]
+        raise TypeteleError(
+            f"--hand {family}: its hands have {joints} joints, but a recording holds {N_HAND_JOINTS} a hand "
+            f"(typetele.record.frame), and the demo records; hands it can record: {', '.join(fitting)}")
+
+
 @dataclass(frozen=True, kw_only=True)
 class DemoConfig:
     """What the demo runs.
@@ -43,7 +56,8 @@ class DemoConfig:
         backend: retrieval backend (``offline`` needs no network).
         video: write an mp4 per episode.
         fast_render: render without shadows and multisampling (see :class:`~typetele.teleop.rig.SimRig`).
-        hand: robot hand family on both arms (``leap``, ``allegro``, ``shadow``); the library needs its postures.
+        hand: robot hand family on both arms (``leap``, ``allegro``); the library needs its postures. A
+            family with other than 16 joints a hand (``shadow``) is refused: a recording holds 16.
     """
 
     task: str = "pick_place"
@@ -65,6 +79,7 @@ class DemoConfig:
         families = sim_hand_families()
         if self.hand not in families:
             raise TypeteleError(f"--hand {self.hand!r} is not a simulated hand; valid: {', '.join(families)}")
+        _check_recordable(self.hand, families)
         if self.max_seconds is not None and not self.max_seconds > 0:
             raise TypeteleError(f"--max-seconds must be > 0 s, got {self.max_seconds}")
         if self.width % 2 or self.height % 2:
@@ -180,6 +195,9 @@ def run_demo(config: DemoConfig, *, progress: Callable[[int, float, float], None
                 write_episode_video(out / DATASET_NAME, index, path, view="rgb")
                 result.video = str(path)
             results.append(result)
+            lost = session.recorder.status() if session.recorder is not None else None
+            if lost is not None and lost.errors:
+                say(f"warning: episode {k + 1}: {lost.errors} frame(s) not recorded; the last: {lost.last_error}")
             say(f"episode {k + 1}/{config.episodes} (seed {seed}): {'success' if success else 'failed'} "
                 f"in {result.duration_s:.1f} s simulated, {result.frames} frames at {result.fps} fps")
     finally:

@@ -28,6 +28,9 @@ BALL_SHIFT = np.array([0.005, 0.0, 0.0])
 #: thumb closure on the way down, per hand family: mostly closed so that it clears the table; an
 #: Allegro thumb closed that far lands on top of the ball, so it comes in more open
 APPROACH_THUMB = {"leap": 0.9, "allegro": 0.7}
+#: the other fingers' closure on the way down, per hand family: a little curled; the smaller Shadow
+#: comes in open (curled by 0.3, its ring finger lands on the ball and rolls it away)
+APPROACH_FINGERS = {"leap": 0.3, "allegro": 0.3, "shadow": 0.0}
 
 
 class PickPlace(Task):
@@ -60,7 +63,8 @@ class PickPlace(Task):
         # mostly closed so it clears the table
         t = "power_sphere_grasp"
         thumb = APPROACH_THUMB.get(self.hand_family, APPROACH_THUMB["leap"])
+        fingers = APPROACH_FINGERS.get(self.hand_family, APPROACH_FINGERS["leap"])
         phases = grasp_and_place("right", Pose(self.layout["ball"], [1, 0, 0, 0]), t, shift=BALL_SHIFT,
-                                 approach=HandGoal(t, 0.3, {"thumb": thumb}), place=BASKET + np.array([0, 0, 0.09]))
+                                 approach=HandGoal(t, fingers, {"thumb": thumb}), place=BASKET + np.array([0, 0, 0.09]))
         released = next(ph.wrist["right"] for ph in reversed(phases) if "right" in ph.wrist)
         return [*phases, Phase("hand up out of the basket", 1.0, {"right": moved(released, [0, 0, 0.12])})]
