@@ -205,19 +205,13 @@ def body_in_hand(body: HoldBody, hand: HandModel) -> HoldBody:
     another hand than LEAP carried by :func:`typetele.library.transfer.palm_map`, then moved out of
     the palm as one rigid body until the open hand clears it as LEAP's did,
     :func:`typetele.library.open_clearance.clearance_shift`)."""
-    from typetele.library.open_clearance import clearance_shift
-    from typetele.library.posture_scene import mapped_object, mirrored_object
+    from typetele.library.posture_scene import objects_for_hand
     from typetele.library.transfer import palm_map
 
     mapping = palm_map(hand.name)
     if hand.spec.side != "left" and mapping is None:
         return body
-    mapped = [mapped_object(p, hand) for p in body.parts]  # type: ignore[arg-type]
-    shift = np.zeros(3)
-    if mapping is not None:
-        stored = [mirrored_object(p) if hand.spec.side == "left" else p for p in body.parts]  # type: ignore[arg-type]
-        shift = clearance_shift(hand.name, stored, mapped)
-    parts = tuple(dataclasses.replace(p, pos=tuple(float(v) for v in np.asarray(p.pos) + shift)) for p in mapped)
+    parts, shift = objects_for_hand(body.parts, hand)  # type: ignore[arg-type]
     hinge = body.hinge
     if hinge is not None:
         pos, axis = np.asarray(hinge.pos, dtype=float), np.asarray(hinge.axis, dtype=float)
@@ -226,7 +220,7 @@ def body_in_hand(body: HoldBody, hand: HandModel) -> HoldBody:
         if mapping is not None:
             pos, axis = mapping.point(pos) + shift, mapping.rotation @ axis
         hinge = dataclasses.replace(hinge, pos=tuple(float(v) for v in pos), axis=tuple(float(v) for v in axis))
-    return dataclasses.replace(body, parts=parts, hinge=hinge)  # type: ignore[arg-type]
+    return dataclasses.replace(body, parts=tuple(parts), hinge=hinge)  # type: ignore[arg-type]
 
 
 def body_transformed(body: HoldBody, pos: Sequence[float], quat: Sequence[float]) -> HoldBody:

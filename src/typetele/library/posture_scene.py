@@ -35,17 +35,26 @@ def mapped_object(obj: RepresentativeObject, hand: HandModel) -> RepresentativeO
     return placed if mapping is None else mapping.placed(placed)
 
 
-def object_for_hand(obj: RepresentativeObject, hand: HandModel) -> RepresentativeObject:
-    """:func:`mapped_object`, then on a smaller hand than LEAP moved out of the palm as far as it must
-    to clear the open hand as it cleared LEAP's (:mod:`typetele.library.open_clearance`)."""
+def objects_for_hand(solids: Sequence[RepresentativeObject], hand: HandModel) -> tuple[list[RepresentativeObject],
+                                                                                        FloatArray]:
+    """The solids of one rigid object (design objects or a hold body's parts), stored in the right LEAP
+    palm frame, in ``hand``'s: each :func:`mapped_object`, then on another hand than LEAP all moved out
+    of the palm together, as far as they must to clear the open hand as they cleared LEAP's
+    (:mod:`typetele.library.open_clearance`). Returns them and that shift, (3,) m."""
     from typetele.library.open_clearance import clearance_shift
+    from typetele.library.transfer import palm_map
 
-    mapped = mapped_object(obj, hand)
-    if mapped is obj or hand.spec.family == "leap":
-        return mapped
-    stored = mirrored_object(obj) if hand.spec.side == "left" else obj
-    shift = clearance_shift(hand.name, [stored], [mapped])
-    return dataclasses.replace(mapped, pos=tuple(float(v) for v in np.asarray(mapped.pos) + shift))
+    mapped = [mapped_object(o, hand) for o in solids]
+    if palm_map(hand.name) is None:
+        return mapped, np.zeros(3)
+    stored = [mirrored_object(o) if hand.spec.side == "left" else o for o in solids]
+    shift = clearance_shift(hand.name, stored, mapped)
+    return [dataclasses.replace(m, pos=tuple(float(v) for v in np.asarray(m.pos) + shift)) for m in mapped], shift
+
+
+def object_for_hand(obj: RepresentativeObject, hand: HandModel) -> RepresentativeObject:
+    """One design object in ``hand``'s palm frame (:func:`objects_for_hand`)."""
+    return objects_for_hand([obj], hand)[0][0]
 
 
 @dataclass(eq=False)
