@@ -34,6 +34,7 @@ def test_the_ci_policy_overfits_the_two_demonstrations(pick_place_demos: Path, t
     from typetele.policy.checkpoint import load_policy
     from typetele.policy.config import preset
     from typetele.policy.dataset import DemoDataset, StepSampler
+    from typetele.policy.wrist_rotation import decode
 
     out, summary = trained
     assert summary["steps"] == preset("ci").steps and summary["episodes"] == 2
@@ -44,13 +45,15 @@ def test_the_ci_policy_overfits_the_two_demonstrations(pick_place_demos: Path, t
     batch = data.batch(windows, StepSampler(len(data), len(windows), 4096, info.config.num_points, 0).points_for(0))
     pred = model.predict(torch.from_numpy(batch.points), torch.from_numpy(batch.state),
                          generator=torch.Generator().manual_seed(0))["action_pred"].numpy()
+    # compared in the recorded (44,) layout: the network sees the wrists as 6-D rotation columns
+    pred, target, actions = (decode(a, info.config.rotation) for a in (pred, batch.action, data.action))
     # the EMA policy's chunks follow the demonstrations' far better than their mean does: the right hand's
     # closing (learned first) and the right wrist's path (learned last; 500 steps only start on it)
-    hand = np.abs(pred[..., 28:44] - batch.action[..., 28:44]).mean()
-    hand_mean = np.abs(data.action[:, 28:44].mean(0) - batch.action[..., 28:44]).mean()
+    hand = np.abs(pred[..., 28:44] - target[..., 28:44]).mean()
+    hand_mean = np.abs(actions[:, 28:44].mean(0) - target[..., 28:44]).mean()
     assert hand < 0.35 * hand_mean, (hand, hand_mean)
-    wrist = np.median(np.linalg.norm(pred[..., 6:9] - batch.action[..., 6:9], axis=-1))
-    wrist_mean = np.median(np.linalg.norm(data.action[:, 6:9].mean(0) - batch.action[..., 6:9], axis=-1))
+    wrist = np.median(np.linalg.norm(pred[..., 6:9] - target[..., 6:9], axis=-1))
+    wrist_mean = np.median(np.linalg.norm(actions[:, 6:9].mean(0) - target[..., 6:9], axis=-1))
     assert wrist < 0.75 * wrist_mean, (wrist, wrist_mean)
     assert info.meta["observation"]["width"] == 160 and info.meta["task"] == "pick_place"
 

@@ -49,7 +49,7 @@ def test_batches_take_the_same_points_for_every_step_and_the_right_rows(tmp_path
     sampler = StepSampler(len(data), 4, 16, 8, seed=3)
     windows, points = sampler.windows_for(0), sampler.points_for(0)
     batch = data.batch(windows, points)
-    assert batch.points.shape == (4, 2, 8, 3) and batch.state.shape == (4, 2, 44) and batch.action.shape == (4, 16, 44)
+    assert batch.points.shape == (4, 2, 8, 3) and batch.state.shape == (4, 2, 50) and batch.action.shape == (4, 16, 50)
     for b in range(4):
         assert len(set(points[b].tolist())) == 8
         np.testing.assert_array_equal(batch.points[b, 0, :, 0], batch.points[b, 1, :, 0])  # same points both steps
@@ -101,5 +101,10 @@ def test_a_wrist_rotation_crossing_the_wrap_is_counted(tmp_path: Path) -> None:
         state[9:12] = [wrapped, 0, 0]
         return state
 
-    data = DemoDataset(_store(tmp_path / "wrap.zarr", (6,), state_of=turning), preset("ci").replace(num_points=8))
-    assert data.wrap_crossings() == 2  # once in the state, once in the action
+    store = _store(tmp_path / "wrap.zarr", (6,), state_of=turning)
+    recorded = DemoDataset(store, preset("ci").replace(num_points=8, rotation="rotvec"))
+    assert recorded.wrap_crossings() == 2  # once in the state, once in the action
+    assert recorded.state_dim == 44 and np.abs(np.diff(recorded.state[:, 9])).max() > 6.0
+    continuous = DemoDataset(store, preset("ci").replace(num_points=8))  # the default: the 6-D form
+    assert continuous.wrap_crossings() == 0 and continuous.state_dim == continuous.action_dim == 50
+    assert np.abs(np.diff(continuous.state, axis=0)).max() < 0.1  # 0.05 rad a frame, no jump at pi

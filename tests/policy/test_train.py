@@ -48,11 +48,11 @@ def test_checkpoints_are_safetensors_and_json_and_load_for_inference(synthetic_s
     tensors = load_file(str(out / "policy.safetensors"))
     assert "action_normalizer.scale" in tensors  # the normaliser lives inside the model
     model, loaded = ckpt.load_policy(out)
-    assert loaded.config == SHORT and loaded.state_dim == 44
-    points, state = torch.rand(1, 2, 128, 3), torch.rand(1, 2, 44)
+    assert loaded.config == SHORT and loaded.state_dim == 50 and info["policy"]["rotation"] == "6d"
+    points, state = torch.rand(1, 2, 128, 3), torch.rand(1, 2, 50)  # the wrists as 6-D rotation columns
     a = model.predict(points, state, generator=torch.Generator().manual_seed(0))["action"]
     b = model.predict(points, state, generator=torch.Generator().manual_seed(0))["action"]
-    assert a.shape == (1, 15, 44) and torch.equal(a, b)
+    assert a.shape == (1, 15, 50) and torch.equal(a, b)
     rows = [json.loads(line) for line in (out / "log.jsonl").read_text().splitlines()]
     assert [r["step"] for r in rows] == [1, 2, 4, 6, 8, 10, 12] and all(np.isfinite(r["loss"]) for r in rows)
 
@@ -104,6 +104,18 @@ def test_an_interrupted_save_leaves_the_previous_checkpoint_or_finishes(syntheti
     (out / ckpt.JOURNAL).write_text(json.dumps({"files": ["config.json"]}))
     ckpt.resolve(out)
     assert json.loads((out / "config.json").read_text())["step"] == 13 and not (out / ckpt.JOURNAL).exists()
+
+
+def test_a_checkpoint_from_before_the_rotation_setting_loads_with_rotation_vectors(synthetic_store: Path,
+                                                                                   tmp_path: Path) -> None:
+    out = tmp_path / "policy"
+    train_policy(synthetic_store, out, SHORT.replace(steps=2, rotation="rotvec"))
+    info = json.loads((out / "config.json").read_text())
+    del info["policy"]["rotation"]  # as checkpoints were written before it existed
+    (out / "config.json").write_text(json.dumps(info))
+    model, loaded = ckpt.load_policy(out)
+    assert loaded.config.rotation == "rotvec" and loaded.state_dim == loaded.action_dim == 44
+    assert model.predict(torch.rand(1, 2, 128, 3), torch.rand(1, 2, 44))["action"].shape == (1, 15, 44)
 
 
 def test_damaged_or_foreign_checkpoints_get_one_clear_line(synthetic_store: Path, tmp_path: Path) -> None:

@@ -172,7 +172,10 @@ def read_info(folder: Path) -> PolicyInfo:
     if data.get("format_version") != FORMAT_VERSION:
         raise PolicyError(f"{path}: format_version {data.get('format_version')!r}; this TypeTele reads "
                           f"{FORMAT_VERSION}")
-    config = PolicyConfig.from_dict(data.get("policy"), source=f"{path}: policy")
+    settings = data.get("policy")
+    if isinstance(settings, dict) and "rotation" not in settings:
+        settings = {**settings, "rotation": "rotvec"}  # written before the setting existed: rotation vectors
+    config = PolicyConfig.from_dict(settings, source=f"{path}: policy")
     dims = {}
     for key in ("state_dim", "action_dim"):
         value = data.get(key)

@@ -18,6 +18,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from typetele.policy.errors import PolicyError
+from typetele.policy.wrist_rotation import ROTATIONS
 
 PREDICTION_TYPES = ("sample", "epsilon")
 
@@ -41,6 +42,9 @@ class PolicyConfig:
         prediction_type: what the network predicts: ``sample`` (the clean action, iDP3) or ``epsilon``.
         clip_sample: clip the predicted clean action to [-1, 1] while sampling.
         normalize_state: also scale the state to [-1, 1] (iDP3 leaves it as it is).
+        rotation: how the network sees the wrists' orientations: ``6d`` (two columns of the rotation
+            matrix, continuous) or ``rotvec`` (the recorded rotation vectors, which jump at a half turn;
+            checkpoints written before this setting existed); see :mod:`typetele.policy.wrist_rotation`.
         action_range_eps: a dimension whose range over the data is below this (m or rad) is only centred,
             not stretched to [-1, 1]. iDP3 uses 1e-4; here an idle arm's millimetre of jitter, or the
             operator's degree of wrist wobble, would then fill the whole range as noise the policy cannot
@@ -73,6 +77,7 @@ class PolicyConfig:
     prediction_type: str = "sample"
     clip_sample: bool = True
     normalize_state: bool = False
+    rotation: str = "6d"
     action_range_eps: float = 4e-2
     batch_size: int = 64
     steps: int = 20000
@@ -121,6 +126,8 @@ class PolicyConfig:
         if self.prediction_type not in PREDICTION_TYPES:
             raise PolicyError(f"policy config: prediction_type {self.prediction_type!r} is not one of "
                               f"{', '.join(PREDICTION_TYPES)}")
+        if self.rotation not in ROTATIONS:
+            raise PolicyError(f"policy config: rotation {self.rotation!r} is not one of {', '.join(ROTATIONS)}")
         if self.epochs is not None and (not isinstance(self.epochs, int) or self.epochs < 1):
             raise PolicyError(f"policy config: epochs must be an integer >= 1 or null, got {self.epochs!r}")
         for name, low, high in (("lr", 0.0, 1.0), ("eps", 0.0, 1.0), ("ema_power", 0.0, 10.0),

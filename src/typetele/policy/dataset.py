@@ -5,6 +5,8 @@ frames, padded at the episode's edges by repeating its first frame ``To - 1`` ti
 before it and its last frame ``Ta - 1`` times after it, so an episode of L frames gives L
 windows. A sample holds the window's first To clouds, each reduced to ``num_points``
 random points (the same points for every step), the first To states and all H actions.
+States and actions are held as the network sees them (``config.rotation``: the wrists'
+rotation vectors, or their continuous 6-D form; :mod:`typetele.policy.wrist_rotation`).
 
 The whole store is read into memory once (a 20-episode pick_place store of 4096-point
 clouds is about 200 MB). Batches are a function of (seed, step) alone: training resumes
@@ -23,11 +25,11 @@ import numpy.typing as npt
 
 from typetele.policy.config import PolicyConfig
 from typetele.policy.errors import PolicyError
+from typetele.policy.wrist_rotation import ROTVEC_SLICES, encode
 
 F32Array = npt.NDArray[np.float32]
 #: a wrist rotation vector that jumps by more than this between two frames has crossed the wrap at pi, rad
 WRAP_JUMP_RAD = 2.0
-ROTVEC_SLICES = (slice(3, 6), slice(9, 12))
 
 
 @dataclass(frozen=True)
@@ -70,11 +72,11 @@ class DemoDataset:
                 store.append(np.asarray(episode.array(name), dtype=np.float32))
         self.episodes = chosen
         self.points = np.concatenate(parts["point_cloud"])
-        self.state = np.concatenate(parts["state"])
-        self.action = np.concatenate(parts["action"])
+        recorded_state = np.concatenate(parts["state"])
+        recorded_action = np.concatenate(parts["action"])
         self.lengths = np.asarray(lengths, dtype=np.int64)
         self.starts = np.concatenate([[0], np.cumsum(self.lengths)[:-1]]).astype(np.int64)
-        for name, array in (("point_cloud", self.points), ("state", self.state), ("action", self.action)):
+        for name, array in (("point_cloud", self.points), ("state", recorded_state), ("action", recorded_action)):
             bad = ~np.isfinite(array.reshape(len(array), -1)).all(axis=1)
             if bad.any():
                 raise PolicyError(f"{self.path}: data/{name} has non-finite values in {int(bad.sum())} frame(s), "
@@ -82,6 +84,9 @@ class DemoDataset:
         if self.points.shape[1] < config.num_points:
             raise PolicyError(f"{self.path}: clouds of {self.points.shape[1]} points, but the policy takes "
                               f"{config.num_points}; valid: a preset or --num-points <= {self.points.shape[1]}")
+        self.recorded_wrap_crossings = self._wrap_crossings(recorded_state, recorded_action)
+        self.state = encode(recorded_state, config.rotation)
+        self.action = encode(recorded_action, config.rotation)
         self.metadata = dict(reader.metadata)
         self.fps = reader.fps
         # window k of episode e starts at frame k - (To - 1): offsets from -(To - 1) to L - To
@@ -108,9 +113,15 @@ class DemoDataset:
         return digest.hexdigest()
 
     def wrap_crossings(self) -> int:
-        """Frames where a wrist rotation vector (state or action) jumps across the wrap at pi within an episode."""
+        """Frames where a wrist orientation the network sees (state or action) jumps at a wrap within an episode.
+
+        Counts the recorded rotation vectors' jumps across pi under ``rotation="rotvec"``; the 6-D form has none.
+        """
+        return self.recorded_wrap_crossings if self.config.rotation == "rotvec" else 0
+
+    def _wrap_crossings(self, state: F32Array, action: F32Array) -> int:
         count = 0
-        for array in (self.state, self.action):
+        for array in (state, action):
             for part in ROTVEC_SLICES:
                 jump = np.linalg.norm(np.diff(array[:, part], axis=0), axis=1) > WRAP_JUMP_RAD
                 jump[self.starts[1:] - 1] = False  # the step from one episode to the next

@@ -83,10 +83,16 @@ class ChunkRunner:
             self.generator.manual_seed(seed)
 
     def act(self, cloud: npt.ArrayLike, state: npt.ArrayLike) -> F32Array:
-        """The action (A,) for this frame, given this frame's cloud (N, 3) m and state (S,)."""
+        """The action (44,) for this frame, given this frame's cloud (N, 3) m and recorded state (44,).
+
+        The state is turned into the network's form (``config.rotation``) and each predicted action back into
+        the recorded layout; an action whose wrist columns name no rotation comes back as NaN.
+        """
         import torch
 
-        observation = (np.asarray(cloud, dtype=np.float32), np.asarray(state, dtype=np.float32))
+        from typetele.policy.wrist_rotation import decode, encode
+
+        observation = (np.asarray(cloud, dtype=np.float32), encode(state, self.config.rotation))
         if not self._obs:
             self._obs.extend([observation] * self.config.n_obs_steps)
         else:
@@ -96,7 +102,7 @@ class ChunkRunner:
             points = torch.from_numpy(np.stack([o[0] for o in self._obs])[None]).to(self.device)
             states = torch.from_numpy(np.stack([o[1] for o in self._obs])[None]).to(self.device)
             actions = self.model.predict(points, states, generator=self.generator)["action"][0]
-            self._chunk.extend(actions.float().cpu().numpy())
+            self._chunk.extend(decode(actions.float().cpu().numpy(), self.config.rotation))
             self.inference_s.append(time.perf_counter() - start)
         return self._chunk.popleft()
 

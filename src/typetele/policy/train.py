@@ -200,7 +200,8 @@ class Trainer:
         total = cfg.epochs * per_epoch if cfg.epochs is not None else cfg.steps
         wraps = dataset.wrap_crossings()
         if wraps and dist.main:
-            say(f"warning: {wraps} frame(s) of {self.data} cross the rotation-vector wrap at pi; those actions jump")
+            say(f"warning: {wraps} frame(s) of {self.data} cross the rotation-vector wrap at pi; those actions jump "
+                f"(the policy setting rotation \"6d\" has no wrap)")
         torch.manual_seed(cfg.seed)
         model = DiffusionPolicy(cfg, dataset.state_dim, dataset.action_dim)
         model.action_normalizer.fit(dataset.action, range_eps=cfg.action_range_eps)
