@@ -180,6 +180,12 @@ def calibration(human_hands: dict[str, SyntheticHand]) -> Calibration:
 
 
 @pytest.fixture
+def fake_inputs(human_hands):
+    """``fake_inputs(clock) -> (glove, wrists)``: the fake hand and wrist inputs on another rig's clock."""
+    return lambda clock: (Glove(clock, human_hands), Wrists(clock, Pose([0.4, 0.0, 0.3], [1, 0, 0, 0])))
+
+
+@pytest.fixture
 def make_session(library, calibration, human_hands):
     """``make_session(**config) -> (session, rig, glove, wrists, recorder box)`` on fake devices."""
 

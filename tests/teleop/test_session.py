@@ -172,3 +172,25 @@ def test_config_refuses_an_arm_thread_on_simulated_time():
         SessionConfig(arm_thread=True, realtime=False)
     with pytest.raises(TypeteleError, match="rate_hz"):
         SessionConfig.simulated(rate_hz=0)
+
+
+def test_a_recorder_for_hands_the_recording_cannot_hold_is_refused(library, calibration, fake_inputs):
+    """Shadow hands (24 joints) in a real simulated rig: a session that would record them stops before it runs."""
+    from typetele.teleop.rig import SimRig
+    from typetele.teleop.session import Session, type_mappers
+
+    sim = SimRig(camera=False, hand="shadow")
+    try:
+        rig = sim.rig
+        built: list[object] = []
+        glove, wrists = fake_inputs(rig.clock)
+        kwargs = dict(rig=rig, hand_input=glove, wrist_input=wrists,
+                      mappers=type_mappers(library, calibration, clock=rig.clock, hand="shadow"),
+                      plan=build_plan("test task", "test", (("grasp", None, "power_sphere_grasp"),), library),
+                      library=library)
+        with pytest.raises(TypeteleError, match=r"left hand has 24 joints, but a recording holds 16 a hand"):
+            Session(SessionConfig.simulated(), recorder=lambda sources: built.append(sources), **kwargs)
+        assert built == []  # refused before a recorder was made
+        Session(SessionConfig.simulated(), **kwargs)  # without a recorder the same hands run
+    finally:
+        sim.close()

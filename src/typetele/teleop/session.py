@@ -213,6 +213,7 @@ class Session:
         self.last_episode: dict[str, float] = {}
         self.recorder: RecorderLike | None = None
         if recorder is not None:
+            _check_recordable(rig.hand_limits)
             self.recorder = recorder if hasattr(recorder, "start_episode") else recorder(self.frame_sources())
         self._planning: threading.Thread | None = None
         self._planned: Plan | BaseException | None = None
@@ -600,3 +601,16 @@ def type_mappers(library: TypeLibrary, calibration: Any, *, clock: Callable[[], 
     """
     return {s: InterpolationMapper(library, calibration, hands={s: f"{hand}_{s}"}, blend_s=blend_s, clock=clock,
                                    **options) for s in sides}
+
+
+def _check_recordable(hand_limits: Any) -> None:
+    """Refuse a recorder for hands whose joints do not fit the (44,) recording layout (16 a hand)."""
+    from typetele.record.frame import N_HAND_JOINTS
+
+    for side in SIDES:
+        joints = len(hand_limits[side])
+        if joints != N_HAND_JOINTS:
+            raise TypeteleError(f"the {side} hand has {joints} joints, but a recording holds {N_HAND_JOINTS} a hand "
+                                f"(typetele.record.frame); record with 16-joint hands (LEAP or Allegro) or run this "
+                                f"session without a recorder")
+
