@@ -76,3 +76,43 @@ def test_the_fit_never_keeps_a_self_colliding_candidate_and_never_adds_problems(
             role = kind.roles[result.role]
             assert not check_postures("allegro_left", result.stretch.q, result.contract.q, (),
                                       role.finger_roles).self_collisions
+
+
+def test_a_transferred_palm_support_with_its_thumb_standing_out_is_flattened_until_it_carries_the_plate(
+        library: TypeLibrary) -> None:
+    """The Allegro's transferred thumb stands above its palm, so the plate rests on it; flattened, the palm
+    carries the plate from below, and the fit keeps that posture."""
+    from typetele.library.flat_hand import flattened
+    from typetele.library.function_test import function_test, hand_points
+    from typetele.library.hand_frame import palm_axes
+
+    kind = library.get("palm_up_support")
+    transfer = HandTransfer("allegro_right")
+    (geometric,) = transfer_type(kind, transfer, library.vectors, fit=False)
+    stretch, contract = geometric.stretch.q, geometric.contract.q
+    assert function_test(kind, "allegro_right", stretch, contract).problems  # carried on the thumb
+    normal = palm_axes("allegro_right").normal
+    flat = flattened("allegro_right", contract)
+    palm_front = hand_points("allegro_right", flat, "palm").dot(normal).max()
+    for finger in ("index", "middle", "ring"):
+        assert hand_points("allegro_right", flat, finger).dot(normal).max() <= palm_front
+    assert not check_postures("allegro_right", flat, flat, (), kind.roles["hand"].finger_roles).self_collisions
+    assert function_test(kind, "allegro_right", stretch, flat).problems == []
+    (fitted,) = transfer_type(kind, transfer, library.vectors)
+    assert fitted.fit is not None and fitted.fit.candidate == "flattened contract" and fitted.fit.problems == []
+
+
+def test_allegro_palm_frame_faces_out_of_its_palm_box() -> None:
+    """The Allegro's fingertip sites sit on the pads; its palm normal is still its palm box's face normal."""
+    import mujoco
+
+    from typetele.library.hand_frame import palm_axes
+    from typetele.robots.hands import load_hand
+
+    hand = load_hand("allegro_right")
+    data = mujoco.MjData(hand.model)
+    mujoco.mj_kinematics(hand.model, data)
+    palm_box = next(g for g in range(hand.model.ngeom) if hand.model.geom_bodyid[g] == hand.model.body("palm").id
+                    and hand.model.geom_type[g] == mujoco.mjtGeom.mjGEOM_BOX)
+    face_cosines = data.geom_xmat[palm_box].reshape(3, 3).T @ palm_axes("allegro_right").normal
+    assert np.abs(face_cosines).max() > 0.999

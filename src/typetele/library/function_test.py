@@ -28,6 +28,7 @@ from __future__ import annotations
 
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import mujoco
 import numpy as np
@@ -38,6 +39,9 @@ from typetele.library.hold_test import CLOSE_S, GRAVITY
 from typetele.library.physics import PALM, HandPlacement, PhysicsScene, build_physics_scene
 from typetele.library.schema import FIXED, ManipulationType, Part
 from typetele.robots.hands import load_hand
+
+if TYPE_CHECKING:
+    from typetele.library.posture_scene import PostureScene
 
 FloatArray = npt.NDArray[np.float64]
 FIXTURE_RGBA = (0.55, 0.62, 0.72, 1.0)
@@ -80,15 +84,16 @@ class FunctionResult:
 # --------------------------------------------------------------------------- geometry of the hand
 
 
-def hand_points(hand_name: str, q: FloatArray, bodies: str = "all") -> FloatArray:
+def hand_points(hand_name: str, q: FloatArray, bodies: str = "all", *, scene: PostureScene | None = None) -> FloatArray:
     """Corners of the collision geoms' boxes of the hand at posture ``q``, (n, 3) m palm frame.
 
     Args:
         bodies: ``all``, ``palm`` (bodies moved by no finger joint) or a finger name.
+        scene: a posture scene of ``hand_name`` to pose (default: a new one; pass one when calling often).
     """
     from typetele.library.posture_scene import build_posture_scene
 
-    scene = build_posture_scene(hand_name)
+    scene = scene or build_posture_scene(hand_name)
     scene.pose(q)
     model, data = scene.model, scene.data
     finger_of: dict[int, str] = {}

@@ -22,6 +22,9 @@ from typetele.robots.hands import load_hand
 
 FloatArray = npt.NDArray[np.float64]
 FLEX = 0.3  # rad each flexion joint bends to show which way the palm faces
+#: a palm box face within this angle of the fingers' flexion direction is the palm's front, deg. Allegro's fingertip
+#: sites sit on the pads, 18 mm in front of the links, and tilt its flexion direction 30.3 deg off its palm face
+FACE_SNAP_DEG = 40.0
 
 
 @dataclass(frozen=True)
@@ -46,12 +49,12 @@ class PalmAxes:
 
 
 def _palm_face_normal(hand, data, rough: FloatArray) -> FloatArray | None:
-    """The outward normal of a box face of the palm body closest to ``rough`` (within 30 deg)."""
+    """The outward normal of a box face of the palm body closest to ``rough`` (within :data:`FACE_SNAP_DEG`)."""
     import mujoco
 
     model = hand.model
     palm = model.body(hand.spec.palm_body).id if hand.spec.palm_body != "world" else 0
-    best, normal = np.cos(np.radians(30)), None
+    best, normal = np.cos(np.radians(FACE_SNAP_DEG)), None
     for g in range(model.ngeom):
         if model.geom_bodyid[g] != palm or model.geom_type[g] != mujoco.mjtGeom.mjGEOM_BOX:
             continue

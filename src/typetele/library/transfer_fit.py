@@ -8,7 +8,9 @@ way on the target hand: each finger meant for an object closes from the stretch 
 a closure (the geometric contract, that contract carried further, or its fingertip aimed at the
 object's centre), link by link, stops where it first touches
 (:func:`typetele.library.design.close_finger`), then presses :data:`FIT_SQUEEZES` further.
-Every candidate is judged by the same tests ``typetele library test`` runs (static checks, hold
+A type whose function test meets the palm's front (press, support, sweep) also tries its tested
+posture flattened (:func:`typetele.library.flat_hand.flattened`): each finger turned back
+behind the palm's front. Every candidate is judged by the same tests ``typetele library test`` runs (static checks, hold
 tests, function test); the first with no problem is kept, else the one with the fewest, the
 geometric posture winning ties. A candidate that self-collides is never kept.
 """
@@ -38,7 +40,8 @@ class FitResult:
     Attributes:
         q: (n_joints,) rad, the kept contract posture (couplings exact, within limits).
         stretch: (n_joints,) rad, the kept stretch posture (the geometric one unless it overlapped an object).
-        candidate: which candidate it is ("geometric", "closed x1.6 +0.10 rad", "aimed +0.05 rad").
+        candidate: which candidate it is ("geometric", "closed x1.6 +0.10 rad", "aimed +0.05 rad",
+            "flattened stretch").
         problems_before: the geometric posture's problems (static checks, holds, function).
         problems: the kept posture's problems; empty when every test passes.
         tried: how many candidates were judged.
@@ -155,6 +158,21 @@ def _stretches(transfer, stretch: FloatArray, problems: list[str]) -> list[tuple
     return out
 
 
+def _flat_candidates(kind: ManipulationType, hand_name: str, stretch: FloatArray,
+                     contract: FloatArray) -> Iterator[tuple[str, FloatArray, FloatArray]]:
+    """(name, stretch, contract) with the function test's posture flattened, for palm-facing tests."""
+    from typetele.library.flat_hand import FLAT_TESTS, flattened
+
+    if kind.function is None or kind.function.test not in FLAT_TESTS:
+        return
+    if kind.function.posture == "contract":
+        yield "flattened contract", stretch, flattened(hand_name, contract)
+        return
+    flat = flattened(hand_name, stretch)
+    yield "flattened stretch", flat, contract
+    yield "flattened stretch and contract", flat, flattened(hand_name, contract)
+
+
 def fit_contract(kind: ManipulationType, role: str, transfer, stretch: FloatArray,  # type: ignore[no-untyped-def]
                  contract: FloatArray) -> FitResult:
     """The stretch and contract postures of ``role`` on ``transfer.target`` that pass the most of its tests."""
@@ -172,4 +190,12 @@ def fit_contract(kind: ManipulationType, role: str, transfer, stretch: FloatArra
             best.q, best.stretch, best.candidate, best.problems = q, open_q, prefix + name, problems
             if not problems:
                 return best
+    for name, flat_stretch, flat_contract in _flat_candidates(kind, hand_name, stretch, contract):
+        best.tried += 1
+        problems = role_problems(kind, role, hand_name, flat_stretch, flat_contract)
+        if _self_collides(problems) or len(problems) >= len(best.problems):
+            continue
+        best.q, best.stretch, best.candidate, best.problems = flat_contract, flat_stretch, name, problems
+        if not problems:
+            return best
     return best
