@@ -139,3 +139,21 @@ def test_training_that_diverges_stops_with_a_clear_message(tmp_path: Path) -> No
     root["data/state"][:] = np.float32(3e38)  # finite, but every feature overflows
     with pytest.raises(PolicyError, match="training diverged: loss nan at step 1"):
         train_policy(store, tmp_path / "policy", SHORT)
+
+
+def test_policy_train_takes_the_wrist_rotation_form(synthetic_store: Path, tmp_path: Path) -> None:
+    from typer.testing import CliRunner
+
+    from typetele.cli.main import app
+    from typetele.cli.policy_cmds import ROTATION_NAMES
+    from typetele.policy.wrist_rotation import ROTATIONS
+
+    assert set(ROTATION_NAMES) == set(ROTATIONS)
+    out = tmp_path / "policy"
+    args = ["policy", "train", "--data", str(synthetic_store), "--preset", "ci", "--steps", "2", "--no-progress"]
+    result = CliRunner().invoke(app, [*args, "--out", str(out), "--rotation", "rotvec"])
+    assert result.exit_code == 0, result.output
+    info = json.loads((out / "config.json").read_text())
+    assert info["policy"]["rotation"] == "rotvec" and info["state_dim"] == info["action_dim"] == 44
+    refused = CliRunner().invoke(app, [*args, "--out", str(tmp_path / "other"), "--rotation", "quat"])
+    assert refused.exit_code == 2 and "'quat' is not one of 6d, rotvec" in refused.output

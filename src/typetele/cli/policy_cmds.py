@@ -14,11 +14,18 @@ from typetele.cli.common import err_console, folder_path, make_app, positive, pr
 
 app = make_app()
 PRESET_NAMES = ("ci", "cpu", "paper")  # typetele.policy.config.PRESETS, without importing it here
+ROTATION_NAMES = ("6d", "rotvec")  # typetele.policy.wrist_rotation.ROTATIONS
 
 
 def _known_preset(value: str | None) -> str | None:
     if value is not None and value not in PRESET_NAMES:
         raise typer.BadParameter(f"{value!r} is not one of {', '.join(PRESET_NAMES)}")
+    return value
+
+
+def _known_rotation(value: str | None) -> str | None:
+    if value is not None and value not in ROTATION_NAMES:
+        raise typer.BadParameter(f"{value!r} is not one of {', '.join(ROTATION_NAMES)}")
     return value
 
 
@@ -46,6 +53,9 @@ def train(
     steps: int | None = typer.Option(None, "--steps", min=1, help="Optimiser steps (overrides the preset's)."),
     batch_size: int | None = typer.Option(None, "--batch-size", min=1, help="Samples per step and process."),
     seed: int | None = typer.Option(None, "--seed", min=0, help="Training seed (default: the preset's)."),
+    rotation: str | None = typer.Option(None, "--rotation", callback=_known_rotation,
+                                        help="How the network sees the wrists: 6d (default; continuous) or rotvec "
+                                             "(the recorded rotation vectors, which flip at a half turn)."),
     resume: bool = typer.Option(True, "--resume/--no-resume", help="Continue from a checkpoint in --out."),
     threads: int | None = typer.Option(None, "--threads", min=1, help="CPU threads for torch (default: all)."),
     progress: bool = typer.Option(True, "--progress/--no-progress", help="Show a progress bar with the loss."),
@@ -60,7 +70,8 @@ def train(
 
         preset = "paper" if torch.cuda.is_available() else "cpu"
     config = preset_config(preset)
-    changes = {k: v for k, v in (("steps", steps), ("batch_size", batch_size), ("seed", seed)) if v is not None}
+    changes = {k: v for k, v in (("steps", steps), ("batch_size", batch_size), ("seed", seed), ("rotation", rotation))
+               if v is not None}
     if steps is not None:
         changes["epochs"] = None
     config = config.replace(**changes)

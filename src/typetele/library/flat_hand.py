@@ -5,8 +5,9 @@ standing out in front of the palm: an Allegro's curled thumb tip stands 40 mm pr
 face, so a plate pressed onto the hand meets the thumb and never the palm. :func:`flattened`
 turns each such finger, joint by joint within its limits (mimic joints follow their leaders),
 until it stands no further out along the palm normal than the palm's own front, or as little as
-it can without touching the rest of the hand, and moves it no further than that. What the fingers cannot reach (the Allegro thumb's
-base stands 6 mm proud whatever its joints do) stays; the function test judges the result.
+it can without touching the rest of the hand, and moves it no further than that. What the
+fingers cannot reach (the Allegro thumb's base stands 6 mm proud whatever its joints do)
+stays; the function test judges the result.
 """
 
 from __future__ import annotations
