@@ -110,3 +110,21 @@ def test_the_collector_stops_once_the_seeds_left_cannot_make_up_the_rest(tmp_pat
     result, said = _collect(tmp_path / "d.zarr", 3, seed=10, max_attempts=5, collector_class=Hopeless)
     assert result.tried == [10, 11, 12] and not result.complete
     assert "cannot make up 3, stopping" in said[-1]
+
+
+def test_training_after_a_collection_gets_back_the_threads_the_retrieval_encoder_took() -> None:
+    """Loading the sentence encoder sets torch to one thread; the bench's collection must not leave it so."""
+    import torch
+
+    from typetele.policy.bench import torch_threads_kept
+    from typetele.retrieval.embedding import SentenceEmbedder
+
+    before = torch.get_num_threads()
+    torch.set_num_threads(2)
+    try:
+        with torch_threads_kept():
+            SentenceEmbedder().load()
+            assert torch.get_num_threads() == 1  # what the encoder sets for itself
+        assert torch.get_num_threads() == 2
+    finally:
+        torch.set_num_threads(before)

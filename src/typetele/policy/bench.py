@@ -12,9 +12,10 @@ and resumes training from its checkpoint.
 
 from __future__ import annotations
 
+import contextlib
 import json
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -120,6 +121,19 @@ def _store_has(store: Path, task: str, system: str, demos: int) -> bool:
             and reader.num_episodes == demos)
 
 
+@contextlib.contextmanager
+def torch_threads_kept() -> Iterator[None]:
+    """Put torch's thread count back as it was on leaving: the retrieval's sentence encoder sets one thread
+    for itself when it loads, which would leave training and rollouts on one core."""
+    import torch
+
+    threads = torch.get_num_threads()
+    try:
+        yield
+    finally:
+        torch.set_num_threads(threads)
+
+
 def run_policy_bench(config: PolicyBenchConfig, *, log: Callable[[str], None] | None = None,
                      progress: Callable[[int, int, float], None] | None = None) -> dict[str, Any]:
     """Run the benchmark; ``{"results": rows, "details": [...], "rollout_seeds": [...], "wall_s": s}``.
@@ -170,8 +184,9 @@ def run_policy_bench(config: PolicyBenchConfig, *, log: Callable[[str], None] | 
                         shutil.rmtree(store)
                     folder.mkdir(parents=True, exist_ok=True)
                     say(f"{task} {system}: recording {config.demos} successful demonstrations ...")
-                    collection = collector().collect(task, system, config.demos, store, seed=config.seed,
-                                                     max_attempts=config.attempts, log=say)
+                    with torch_threads_kept():
+                        collection = collector().collect(task, system, config.demos, store, seed=config.seed,
+                                                         max_attempts=config.attempts, log=say)
                     collected = len(collection.demo_seeds)
                 detail: dict[str, Any] = {"task": task, "system": system, "store": str(store), "demos": collected}
                 if collected < config.demos:
