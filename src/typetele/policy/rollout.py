@@ -27,6 +27,7 @@ import numpy as np
 import numpy.typing as npt
 
 from typetele.policy.errors import PolicyError
+from typetele.policy.wrist_rotation import decode, encode
 
 F32Array = npt.NDArray[np.float32]
 
@@ -89,8 +90,6 @@ class ChunkRunner:
         the recorded layout; an action whose wrist columns name no rotation comes back as NaN.
         """
         import torch
-
-        from typetele.policy.wrist_rotation import decode, encode
 
         observation = (np.asarray(cloud, dtype=np.float32), encode(state, self.config.rotation))
         if not self._obs:

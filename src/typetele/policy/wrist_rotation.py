@@ -24,6 +24,8 @@ F32Array = npt.NDArray[np.float32]
 ROTATIONS = ("rotvec", "6d")
 #: where the two rotation vectors sit in the recorded (44,) layout
 ROTVEC_SLICES = (slice(3, 6), slice(9, 12))
+#: where the two wrists' matrix columns sit in the (50,) 6-D layout: each rotation vector's 3 become 6
+COLUMN_SLICES = tuple(slice(part.start + 3 * k, part.stop + 3 * (k + 1)) for k, part in enumerate(ROTVEC_SLICES))
 RECORDED_DIM = 44
 SIX_D_DIM = RECORDED_DIM + 2 * 3
 #: columns shorter than this (or parallel within it) name no rotation, so decoding gives NaN
@@ -42,14 +44,7 @@ def encode(recorded: npt.ArrayLike, rotation: str) -> F32Array:
     _check(rotation, x.shape[-1], RECORDED_DIM)
     if rotation == "rotvec":
         return x.astype(np.float32)
-    parts = []
-    start = 0
-    for part in ROTVEC_SLICES:
-        parts.append(x[..., start:part.start])
-        parts.append(_columns(x[..., part]))
-        start = part.stop
-    parts.append(x[..., start:])
-    return np.concatenate(parts, axis=-1).astype(np.float32)
+    return _converted(x, ROTVEC_SLICES, _columns)
 
 
 def decode(features: npt.ArrayLike, rotation: str) -> F32Array:
@@ -58,9 +53,17 @@ def decode(features: npt.ArrayLike, rotation: str) -> F32Array:
     _check(rotation, y.shape[-1], policy_dim(rotation))
     if rotation == "rotvec":
         return y.astype(np.float32)
-    left, right = y[..., 3:9], y[..., 12:18]
-    out = [y[..., 0:3], _rotvec(left), y[..., 9:12], _rotvec(right), y[..., 18:]]
-    return np.concatenate(out, axis=-1).astype(np.float32)
+    return _converted(y, COLUMN_SLICES, _rotvec)
+
+
+def _converted(x: np.ndarray, wrists: tuple[slice, ...], convert) -> F32Array:  # type: ignore[no-untyped-def]
+    """``x`` with each wrist slice replaced by ``convert`` of it, the values between them unchanged."""
+    parts, start = [], 0
+    for part in wrists:
+        parts += [x[..., start:part.start], convert(x[..., part])]
+        start = part.stop
+    parts.append(x[..., start:])
+    return np.concatenate(parts, axis=-1).astype(np.float32)
 
 
 def _check(rotation: str, got: int | None = None, expected: int | None = None) -> None:
