@@ -20,6 +20,17 @@ from typetele.record import (
 )
 
 
+def test_only_sixteen_joint_hands_fit_the_recording() -> None:
+    from typetele.record.frame import fits_recording
+    from typetele.robots.hands import load_hand
+
+    assert fits_recording(load_hand("leap_right").n_joints) and fits_recording(load_hand("allegro_left").n_joints)
+    assert not fits_recording(load_hand("shadow_right").n_joints)
+    assert not fits_recording(load_hand("inspire_right").n_joints)
+    with pytest.raises(FrameError):  # a 12-joint hand's vector does not pack
+        pack_state(Pose([0, 0, 1], [1, 0, 0, 0]), Pose([0, 0, 1], [1, 0, 0, 0]), np.zeros(12), np.zeros(16))
+
+
 def test_state_round_trips_poses_and_joints() -> None:
     left = Pose([0.1, 0.2, 0.9], [np.cos(0.4), 0.0, np.sin(0.4), 0.0])
     right = Pose([0.3, -0.2, 1.0], [0.5, 0.5, -0.5, 0.5])

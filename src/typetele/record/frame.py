@@ -38,6 +38,11 @@ STATE_FIELDS: tuple[str, ...] = (
 )
 
 
+def fits_recording(n_joints: int) -> bool:
+    """Whether a hand with ``n_joints`` joints fits the (44,) recording layout (:data:`N_HAND_JOINTS` a hand)."""
+    return n_joints == N_HAND_JOINTS
+
+
 def state_fields(hand_joint_names: Sequence[str] | None = None) -> tuple[str, ...]:
     """The 44 field names, with the hand joints named by ``hand_joint_names`` (16) when given."""
     if hand_joint_names is None:

@@ -29,12 +29,12 @@ def sim_hand_families() -> tuple[str, ...]:
 
 def _check_recordable(family: str, families: tuple[str, ...]) -> None:
     """Refuse a hand family whose joints do not fit the recording layout, before anything is loaded."""
-    from typetele.record.frame import N_HAND_JOINTS
+    from typetele.record.frame import N_HAND_JOINTS, fits_recording
     from typetele.robots.hands import load_hand
 
     joints = load_hand(f"{family}_right").n_joints
-    if joints != N_HAND_JOINTS:
-        fitting = [f for f in families if load_hand(f"{f}_right").n_joints == N_HAND_JOINTS]
+    if not fits_recording(joints):
+        fitting = [f for f in families if fits_recording(load_hand(f"{f}_right").n_joints)]
         raise TypeteleError(
             f"--hand {family}: its hands have {joints} joints, but a recording holds {N_HAND_JOINTS} a hand "
             f"(typetele.record.frame), and the demo records; hands it can record: {', '.join(fitting)}")

@@ -605,11 +605,11 @@ def type_mappers(library: TypeLibrary, calibration: Any, *, clock: Callable[[], 
 
 def _check_recordable(hand_limits: Any) -> None:
     """Refuse a recorder for hands whose joints do not fit the (44,) recording layout (16 a hand)."""
-    from typetele.record.frame import N_HAND_JOINTS
+    from typetele.record.frame import N_HAND_JOINTS, fits_recording
 
     for side in SIDES:
         joints = len(hand_limits[side])
-        if joints != N_HAND_JOINTS:
+        if not fits_recording(joints):
             raise TypeteleError(f"the {side} hand has {joints} joints, but a recording holds {N_HAND_JOINTS} a hand "
                                 f"(typetele.record.frame); record with 16-joint hands (LEAP or Allegro) or run this "
                                 f"session without a recorder")
