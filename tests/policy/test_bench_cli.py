@@ -128,3 +128,45 @@ def test_training_after_a_collection_gets_back_the_threads_the_retrieval_encoder
         assert torch.get_num_threads() == 2
     finally:
         torch.set_num_threads(before)
+
+
+def test_the_screen_and_the_recording_use_the_same_operator_model(monkeypatch: pytest.MonkeyPatch,
+                                                                    tmp_path: Path) -> None:
+    """A seed is screened by the operator model that will record it: a screen by the practised operator
+    (who retries grasps) passed seeds the scripted one then failed to record, and failed seeds it could."""
+    import typetele.experiment.trial as trial_module
+    import typetele.teleop.episode as episode_module
+    from typetele.policy.demos import DemoCollector, DemoSettings, PolicyError
+
+    from .conftest import PICK_PLACE_PLAN
+
+    with pytest.raises(PolicyError, match="unknown operator 'clumsy'"):
+        DemoSettings(operator="clumsy")
+    used: dict[str, str] = {}
+
+    class Seen(Exception):
+        pass
+
+    def fake_trial(context, spec):  # type: ignore[no-untyped-def]
+        used["screen"] = spec.operator
+        raise Seen
+
+    def fake_session(*args, operator: str = "scripted", **kwargs):  # type: ignore[no-untyped-def]
+        used["record"] = operator
+        raise Seen
+
+    monkeypatch.setattr(trial_module, "run_trial", fake_trial)
+    monkeypatch.setattr(episode_module, "operator_session", fake_session)
+    for operator in ("practised", "scripted"):
+        used.clear()
+        collector = DemoCollector({"pick_place": PICK_PLACE_PLAN},
+                                  DemoSettings(width=160, height=120, operator=operator))
+        try:
+            with pytest.raises(Seen):
+                collector.screen("pick_place", "type_guided", 0)
+            with pytest.raises(Seen):
+                collector.record("pick_place", "type_guided", 0, writer=None)
+        finally:
+            collector.close()
+        assert used == {"screen": operator, "record": operator}
+    assert DemoSettings().operator == "scripted"

@@ -1,11 +1,12 @@
 """Successful demonstrations of a task, recorded with either teleoperation system, for training policies.
 
-The scripted operator teleoperates through the experiment's own path: each seed is
-first run as a trial of the teleoperation experiment (:func:`typetele.experiment.trial.run_trial`,
-no camera, deterministic), and a seed whose trial succeeded is run again with the
-camera and the recorder (:func:`typetele.teleop.episode.operator_session` and
-:func:`~typetele.teleop.episode.run_episode`, ending at the success as a person would)
-into the store. An episode whose recorded run did not succeed after all is discarded.
+An operator model (the scripted one by default) teleoperates through the experiment's own path:
+each seed is first run as a trial of the teleoperation experiment
+(:func:`typetele.experiment.trial.run_trial`, no camera, deterministic) by the same operator model,
+and a seed whose trial succeeded is run again with the camera and the recorder
+(:func:`typetele.teleop.episode.operator_session` and :func:`~typetele.teleop.episode.run_episode`,
+ending at the success as a person would) into the store. An episode whose recorded run did not succeed
+after all is discarded.
 Seeds ``seed, seed + 1, ...`` are tried until ``n`` demonstrations are recorded, or until
 the seeds left of ``max_attempts`` are too few to make up the rest (then it stops early and says so).
 """
@@ -30,6 +31,7 @@ class DemoSettings:
         width, height: camera image size, px (the rollouts observe at the same size).
         num_points: points per stored cloud.
         record_rgb: store the camera images too (for videos and the LeRobot export).
+        operator: the operator model that screens and records (:data:`typetele.teleop.operators.OPERATORS`).
     """
 
     fps: float = 15.0
@@ -37,8 +39,13 @@ class DemoSettings:
     height: int = 480
     num_points: int = 4096
     record_rgb: bool = True
+    operator: str = "scripted"
 
     def __post_init__(self) -> None:
+        from typetele.teleop.operators import OPERATORS
+
+        if self.operator not in OPERATORS:
+            raise PolicyError(f"demonstrations: unknown operator {self.operator!r}; valid: {', '.join(OPERATORS)}")
         if not self.fps >= 1:
             raise PolicyError(f"demonstrations: fps must be >= 1, got {self.fps!r}")
         if self.width < 2 or self.height < 2 or self.width % 2 or self.height % 2:
@@ -109,7 +116,7 @@ class DemoCollector:
         """Whether the experiment's trial of ``task`` with ``system`` on ``seed`` succeeds (no camera)."""
         from typetele.experiment.trial import TrialSpec, run_trial
 
-        result, _ = run_trial(self.context, TrialSpec(task, system, seed))
+        result, _ = run_trial(self.context, TrialSpec(task, system, seed, operator=self.settings.operator))
         return bool(result.success)
 
     def record(self, task: str, system: str, seed: int, writer: Any) -> bool:
@@ -128,7 +135,7 @@ class DemoCollector:
         session, operator = operator_session(
             sim, self.context.plan(task), self.context.library, seed, system=system,
             retargeting=self.context.retargeting() if baseline else None,
-            human_grasps=human_grasps() if baseline else None, record_fps=s.fps,
+            human_grasps=human_grasps() if baseline else None, record_fps=s.fps, operator=s.operator,
             recorder=lambda sources: SimTimeRecorder(writer, sources, config))
         monitor = SuccessMonitor(sim.success)
         kept: list[int | None] = []
@@ -152,7 +159,8 @@ class DemoCollector:
         attempts = max_attempts if max_attempts is not None else 3 * n
         s = self.settings
         sampler = RecorderConfig().sampler
-        metadata = {"task": task, "system": system, "plan": self._plans[task], "source": "typetele policy demos",
+        metadata = {"task": task, "system": system, "operator": s.operator, "plan": self._plans[task],
+                    "source": "typetele policy demos",
                     **sampler_metadata(s, sampler, RecorderConfig().depth_stride)}
         result = Collection(task, system, Path(store), n)
         start = time.perf_counter()
