@@ -23,12 +23,18 @@ def test_an_allegro_fingertip_body_counts_as_part_of_its_finger() -> None:
     assert scene.jointed_body(scene.model.body("palm").id) == 0
 
 
-def test_a_closing_allegro_finger_stops_where_its_tip_meets_the_object(library: TypeLibrary) -> None:
+def _allegro_bottle(library: TypeLibrary):  # type: ignore[no-untyped-def]
+    """thick_cylinder_grasp transferred to allegro_right unfitted: (type, transfer, role result, placed objects,
+    posture scene with them)."""
     kind = library.get("thick_cylinder_grasp")
     transfer = HandTransfer("allegro_right")
     (geometric,) = transfer_type(kind, transfer, library.vectors, fit=False)
     placed = [transfer.object(o) for o in kind.roles["hand"].objects]
-    scene = build_posture_scene("allegro_right", placed)
+    return kind, transfer, geometric, placed, build_posture_scene("allegro_right", placed)
+
+
+def test_a_closing_allegro_finger_stops_where_its_tip_meets_the_object(library: TypeLibrary) -> None:
+    _, transfer, geometric, placed, scene = _allegro_bottle(library)
     stretch = geometric.stretch.q
     end = stretch.copy()
     idx = list(transfer.target.finger_joints["thumb"])
@@ -116,3 +122,34 @@ def test_allegro_palm_frame_faces_out_of_its_palm_box() -> None:
                     and hand.model.geom_type[g] == mujoco.mjtGeom.mjGEOM_BOX)
     face_cosines = data.geom_xmat[palm_box].reshape(3, 3).T @ palm_axes("allegro_right").normal
     assert np.abs(face_cosines).max() > 0.999
+
+
+def test_a_finger_pressing_too_deep_is_eased_back_towards_stretch_until_the_static_check_passes(
+        library: TypeLibrary) -> None:
+    """Carried 1.6 times as far as transferred, the Allegro's fingers sink into the bottle; eased, each
+    finger that sank stops within EASED_DEPTH of the surface on its own stretch-to-contract line, and the
+    fingers that did not sink are left alone."""
+    from typetele.library.checks import MAX_SQUEEZE_DEPTH, check_role
+    from typetele.library.transfer_fit import EASED_DEPTH, _eased, _excess
+
+    kind, transfer, geometric, placed, scene = _allegro_bottle(library)
+    stretch = geometric.stretch.q
+    deep = transfer.target.clip(stretch + 1.6 * (geometric.contract.q - stretch))
+    fingers = transfer.target.fingers
+    excess = {f: _excess(scene, placed, deep, scene.finger_bodies(f)) for f in fingers}
+    assert max(excess.values()) > MAX_SQUEEZE_DEPTH
+    assert any("presses" in p for p in check_role(kind, "hand", "allegro_right", stretch, deep).problems)
+    eased = _eased(transfer, scene, placed, stretch, deep)
+    assert eased is not None
+    for f in fingers:
+        idx = list(transfer.target.finger_joints[f])
+        after = _excess(scene, placed, eased, scene.finger_bodies(f))
+        if excess[f] <= EASED_DEPTH:
+            np.testing.assert_allclose(eased[idx], deep[idx], atol=1e-4)
+            continue
+        assert after <= EASED_DEPTH + 1e-3
+        fraction = (eased[idx] - stretch[idx]) @ (deep[idx] - stretch[idx]) / np.sum((deep[idx] - stretch[idx]) ** 2)
+        assert 0.0 <= fraction < 1.0
+        np.testing.assert_allclose(eased[idx], stretch[idx] + fraction * (deep[idx] - stretch[idx]), atol=1e-3)
+    assert not any("presses" in p for p in check_role(kind, "hand", "allegro_right", stretch, eased).problems)
+    assert _eased(transfer, scene, placed, stretch, eased) is None  # nothing left to ease

@@ -460,7 +460,8 @@ def transfer(
     on the target hand (mimic joints follow their leaders), then checked for self-collision along the
     stretch-to-contract path. With --fit (the default) each role is then judged by the type's own tests
     (static checks, hold tests, function test); when it fails, the fingers meant for its objects close
-    onto them from the stretch posture, stop at first touch and press on step by step, and the candidate
+    onto them from the stretch posture, stop at first touch and press on step by step, a finger that sinks
+    deeper than the static check allows is also tried eased back towards stretch, and the candidate
     with the fewest problems is kept. Roles that still self-collide are reported and not written (exit
     code 2).
     """

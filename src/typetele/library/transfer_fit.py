@@ -8,6 +8,10 @@ way on the target hand: each finger meant for an object closes from the stretch 
 a closure (the geometric contract, that contract carried further, or its fingertip aimed at the
 object's centre), link by link, stops where it first touches
 (:func:`typetele.library.design.close_finger`), then presses :data:`FIT_SQUEEZES` further.
+A candidate whose fingers press deeper into an object than the static check allows is also tried
+eased (:func:`_eased`): each such finger opened back towards the stretch posture, by bisection, until
+it presses no more than :data:`EASED_DEPTH`; a thicker finger (Shadow, Allegro) closed as far as the
+LEAP one sinks past the limit where the LEAP finger held at it.
 A type whose function test meets the palm's front (press, support, sweep) also tries its tested
 posture flattened (:func:`typetele.library.flat_hand.flattened`): each finger turned back
 behind the palm's front. Every candidate is judged by the same tests ``typetele library test`` runs (static checks, hold
@@ -30,6 +34,8 @@ FloatArray = npt.NDArray[np.float64]
 FIT_SQUEEZES = (0.0, 0.05, 0.1, 0.15, 0.2, 0.25, 0.3, 0.4)  # rad pressed past first touch, in turn
 CLOSURE_GAINS = (1.0, 1.6)  # closure = stretch + gain * (geometric contract - stretch), for meant fingers
 STRETCH_OPENINGS = (0.8, 0.6, 0.4)  # stretch = open + f * (stretch - open), tried when the stretch overlaps an object
+EASED_DEPTH = 0.010  # m: an eased finger presses at most this deep past an object's travel (the check allows 0.012)
+EASE_BISECTIONS = 8
 GEOMETRIC = "geometric"
 
 
@@ -127,8 +133,39 @@ def _closed(transfer, scene, placed, meant: list[str], stretch: FloatArray, cont
     return as_stored(hand, coupling.joints(coupling.free_part(hand.clip(q))))
 
 
+def _excess(scene, placed, q: FloatArray, bodies: set[int]) -> float:  # type: ignore[no-untyped-def]
+    """How deep (m) the geoms of ``bodies`` press into any object at ``q``, past that object's travel."""
+    return max(scene.object_penetration(q, bodies=bodies, objects=[k]) - o.travel for k, o in enumerate(placed))
+
+
+def _eased(transfer, scene, placed, stretch: FloatArray, q: FloatArray) -> FloatArray | None:  # type: ignore[no-untyped-def]
+    """``q`` with each finger that presses deeper than :data:`EASED_DEPTH` into an object opened back along
+    its line to ``stretch`` until it does not (bisection); ``None`` when no finger presses that deep."""
+    hand = transfer.target
+    out = q.copy()
+    eased = False
+    for finger in hand.fingers:
+        bodies = scene.finger_bodies(finger)
+        if _excess(scene, placed, out, bodies) <= EASED_DEPTH:
+            continue
+        idx = list(hand.finger_joints[finger])
+        low, high = 0.0, 1.0  # fraction of the way from stretch to q
+        for _ in range(EASE_BISECTIONS):
+            mid = 0.5 * (low + high)
+            out[idx] = stretch[idx] + mid * (q[idx] - stretch[idx])
+            low, high = (mid, high) if _excess(scene, placed, out, bodies) <= EASED_DEPTH else (low, mid)
+        out[idx] = stretch[idx] + low * (q[idx] - stretch[idx])
+        eased = True
+    if not eased:
+        return None
+    coupling = transfer.ik.coupling
+    return as_stored(hand, coupling.joints(coupling.free_part(hand.clip(out))))
+
+
 def _candidates(transfer, kind: ManipulationType, role: str, stretch: FloatArray,  # type: ignore[no-untyped-def]
                 contract: FloatArray) -> Iterator[tuple[str, FloatArray]]:
+    """The closed candidates, each followed by its eased form where it presses too deep; the geometric
+    contract's eased form first."""
     from typetele.library.posture_scene import build_posture_scene
 
     chosen = kind.roles[role]
@@ -139,12 +176,18 @@ def _candidates(transfer, kind: ManipulationType, role: str, stretch: FloatArray
     if not meant:
         return
     scene = build_posture_scene(transfer.target.name, placed)
+    eased = _eased(transfer, scene, placed, stretch, contract)
+    if eased is not None:
+        yield f"{GEOMETRIC} eased", eased
     closures = [(f"closed x{g:g}", transfer.target.clip(stretch + g * (contract - stretch))) for g in CLOSURE_GAINS]
     closures.append(("aimed", _aimed_closure(transfer, placed, meant, stretch, contract)))
     for name, closure in closures:
         for squeeze in FIT_SQUEEZES:
-            yield f"{name} +{squeeze:.2f} rad", _closed(transfer, scene, placed, meant, stretch, contract, closure,
-                                                         squeeze)
+            q = _closed(transfer, scene, placed, meant, stretch, contract, closure, squeeze)
+            yield f"{name} +{squeeze:.2f} rad", q
+            eased = _eased(transfer, scene, placed, stretch, q)
+            if eased is not None:
+                yield f"{name} +{squeeze:.2f} rad eased", eased
 
 
 def _stretches(transfer, stretch: FloatArray, problems: list[str]) -> list[tuple[str, FloatArray]]:  # type: ignore[no-untyped-def]
