@@ -162,6 +162,28 @@ def test_function_tests_fail_the_wrong_posture() -> None:
     assert not result.ok and result.measures["opened_m"] < 0.02
 
 
+def test_a_tilted_plate_resting_on_its_rim_is_carried_from_below_not_held_from_above() -> None:
+    """The Shadow's forearm stands beside its palm, so the left hand's plate settles 13 degrees tilted
+    with its rim on the forearm; that contact is under the rim, not on the top face."""
+    from typetele.library.function_test import on_top_face
+
+    normal = np.array([0.0, 0.0, 1.0])
+    tilt = np.radians(13.0)
+    axis = np.array([np.sin(tilt), 0.0, np.cos(tilt)])
+    centre, half = np.zeros(3), 0.006
+    raised_rim = 0.1 * np.array([-np.cos(tilt), 0.0, np.sin(tilt)])  # 10 cm out in the plate's plane, uphill
+    rim_below = raised_rim - half * axis  # the underside there
+    assert rim_below @ normal > half  # higher than the centre along the palm's normal ...
+    assert not on_top_face(rim_below, centre, axis, half, normal)  # ... yet underneath the plate
+    assert on_top_face(rim_below + 2 * half * axis, centre, axis, half, normal)  # its top face
+    assert on_top_face(half * axis, centre, -axis, half, normal)  # the axis's sign does not matter
+    assert not on_top_face(-half * axis, centre, -axis, half, normal)
+    kind = LIBRARY.get("palm_up_support")
+    v = LIBRARY.vectors(kind.id, "shadow_left")
+    result = function_test(kind, "shadow_left", v.stretch, v.contract)
+    assert result.ok and result.measures["touched_from_above_by"] == [], result.problems
+
+
 @pytest.mark.parametrize("type_id", PAIR_CASES)
 def test_bimanual_pair_holds_its_shared_object(type_id: str) -> None:
     kind = LIBRARY.get(type_id)

@@ -523,6 +523,16 @@ def _run_sweep(scene, fixture, axes, result) -> None:
         result.problems.append(f"the block left the table by {lifted * 1000:.0f} mm")
 
 
+def on_top_face(point: FloatArray, centre: FloatArray, axis: FloatArray, half_thickness: float,
+                normal: FloatArray) -> bool:
+    """Whether ``point`` (3,) m lies on the top face of a plate centred at ``centre`` whose own axis is
+    ``axis`` (either sign), the face away from a palm that faces ``normal``. Measured along the plate's
+    axis as it lies, not the palm's: on a tilted plate the underside of its raised rim stands higher
+    than the centre along the palm's normal, and is still underneath."""
+    up = axis if axis @ normal >= 0.0 else -axis
+    return bool((np.asarray(point) - centre) @ up > half_thickness - 0.001)
+
+
 def _run_support(scene, fixture, axes, result) -> None:
     scene.step(0.2)
     palm = scene.hands[0].palm_body
@@ -534,15 +544,17 @@ def _run_support(scene, fixture, axes, result) -> None:
     worst = 0.0
     from_above: set[str] = set()
     plate = scene.model.body("plate").id
+    plate_geom = int(np.flatnonzero(scene.model.geom_bodyid == plate)[0])
     half_thickness = fixture.parts[0].size[1]
 
     def watch():
         nonlocal worst
         worst = max(worst, float(np.linalg.norm(relative() - start)))
         centre = _body_pos(scene, "plate")
+        axis = scene.data.geom_xmat[plate_geom].reshape(3, 3)[:, 2]
         for c in scene.data.contact[: scene.data.ncon]:
             b1, b2 = int(scene.model.geom_bodyid[c.geom1]), int(scene.model.geom_bodyid[c.geom2])
-            if plate in (b1, b2) and (c.pos - centre) @ axes.normal > half_thickness - 0.001:  # on its top face
+            if plate in (b1, b2) and on_top_face(c.pos, centre, axis, half_thickness, axes.normal):
                 other = b2 if b1 == plate else b1
                 from_above.add(scene.hands[0].labels.get(other, "?"))
 
