@@ -461,7 +461,7 @@ def transfer(
     stretch-to-contract path. With --fit (the default) each role is then judged by the type's own tests
     (static checks, hold tests, function test); when it fails, the fingers meant for its objects close
     onto them from the stretch posture, stop at first touch and press on step by step, a finger that sinks
-    deeper than the static check allows is also tried eased back towards stretch, and the candidate
+    more than 10 mm into its object is also tried eased back towards stretch, and the candidate
     with the fewest problems is kept. Roles that still self-collide are reported and not written (exit
     code 2).
     """

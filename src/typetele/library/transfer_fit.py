@@ -8,10 +8,10 @@ way on the target hand: each finger meant for an object closes from the stretch 
 a closure (the geometric contract, that contract carried further, or its fingertip aimed at the
 object's centre), link by link, stops where it first touches
 (:func:`typetele.library.design.close_finger`), then presses :data:`FIT_SQUEEZES` further.
-A candidate whose fingers press deeper into an object than the static check allows is also tried
-eased (:func:`_eased`): each such finger opened back towards the stretch posture, by bisection, until
-it presses no more than :data:`EASED_DEPTH`; a thicker finger (Shadow, Allegro) closed as far as the
-LEAP one sinks past the limit where the LEAP finger held at it.
+A candidate with a finger pressing deeper into an object than :data:`EASED_DEPTH` (the static check
+allows 12 mm) is also tried eased (:func:`_eased`): each such finger opened back towards the stretch
+posture, by bisection, until it presses no deeper than that (a thicker finger, placed where the LEAP
+one was, sinks deeper into the object).
 A type whose function test meets the palm's front (press, support, sweep) also tries its tested
 posture flattened (:func:`typetele.library.flat_hand.flattened`): each finger turned back
 behind the palm's front. Every candidate is judged by the same tests ``typetele library test`` runs (static checks, hold
@@ -47,7 +47,7 @@ class FitResult:
         q: (n_joints,) rad, the kept contract posture (couplings exact, within limits).
         stretch: (n_joints,) rad, the kept stretch posture (the geometric one unless it overlapped an object).
         candidate: which candidate it is ("geometric", "closed x1.6 +0.10 rad", "aimed +0.05 rad",
-            "flattened stretch").
+            "closed x1 +0.20 rad eased", "flattened stretch").
         problems_before: the geometric posture's problems (static checks, holds, function).
         problems: the kept posture's problems; empty when every test passes.
         tried: how many candidates were judged.
