@@ -84,28 +84,33 @@ def test_the_fit_never_keeps_a_self_colliding_candidate_and_never_adds_problems(
                                       role.finger_roles).self_collisions
 
 
-def test_a_transferred_palm_support_with_its_thumb_standing_out_is_flattened_until_it_carries_the_plate(
+def test_a_transferred_edge_sweep_with_its_fingers_standing_out_is_flattened_until_it_sweeps(
         library: TypeLibrary) -> None:
-    """The Allegro's transferred thumb stands above its palm, so the plate rests on it; flattened, the palm
-    carries the plate from below, and the fit keeps that posture."""
+    """The Allegro's transferred sweep leaves fingers standing out in front of its palm and fails its
+    sweep; flattened, each finger is turned back behind the palm's front, the hand stays free of itself,
+    and the fit keeps that posture. Flattened, a palm-up support still carries its plate."""
     from typetele.library.flat_hand import flattened
     from typetele.library.function_test import function_test, hand_points
     from typetele.library.hand_frame import palm_axes
 
-    kind = library.get("palm_up_support")
+    kind = library.get("edge_sweep")
     transfer = HandTransfer("allegro_right")
     (geometric,) = transfer_type(kind, transfer, library.vectors, fit=False)
     stretch, contract = geometric.stretch.q, geometric.contract.q
-    assert function_test(kind, "allegro_right", stretch, contract).problems  # carried on the thumb
+    assert function_test(kind, "allegro_right", stretch, contract).problems
     normal = palm_axes("allegro_right").normal
-    flat = flattened("allegro_right", contract)
+    flat = flattened("allegro_right", stretch)
     palm_front = hand_points("allegro_right", flat, "palm").dot(normal).max()
     for finger in ("index", "middle", "ring"):
         assert hand_points("allegro_right", flat, finger).dot(normal).max() <= palm_front
     assert not check_postures("allegro_right", flat, flat, (), kind.roles["hand"].finger_roles).self_collisions
-    assert function_test(kind, "allegro_right", stretch, flat).problems == []
+    assert function_test(kind, "allegro_right", flat, contract).problems == []
     (fitted,) = transfer_type(kind, transfer, library.vectors)
-    assert fitted.fit is not None and fitted.fit.candidate == "flattened contract" and fitted.fit.problems == []
+    assert fitted.fit is not None and fitted.fit.candidate == "flattened stretch" and fitted.fit.problems == []
+    support = library.get("palm_up_support")
+    (carried,) = transfer_type(support, transfer, library.vectors, fit=False)
+    assert function_test(support, "allegro_right", carried.stretch.q,
+                         flattened("allegro_right", carried.contract.q)).problems == []
 
 
 def test_allegro_palm_frame_faces_out_of_its_palm_box() -> None:
