@@ -130,8 +130,7 @@ def test_training_after_a_collection_gets_back_the_threads_the_retrieval_encoder
         torch.set_num_threads(before)
 
 
-def test_the_screen_and_the_recording_use_the_same_operator_model(monkeypatch: pytest.MonkeyPatch,
-                                                                    tmp_path: Path) -> None:
+def test_the_screen_and_the_recording_use_the_same_operator_model(monkeypatch: pytest.MonkeyPatch) -> None:
     """A seed is screened by the operator model that will record it: a screen by the practised operator
     (who retries grasps) passed seeds the scripted one then failed to record, and failed seeds it could."""
     import typetele.experiment.trial as trial_module
