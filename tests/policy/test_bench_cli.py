@@ -55,6 +55,7 @@ def test_bench_policy_trains_rolls_out_and_reports_in_the_papers_order(pick_plac
     assert report["rollout_seeds"] == [6, 7]  # after the 3 x 2 seeds the demonstrations may use
     assert [r["seed"] for r in report["details"][0]["rollouts"]] == [6, 7]
     assert len(list((out / "pick_place" / "type_guided" / "videos").glob("*.mp4"))) == 2
+    assert f"rollout pictures: {out / 'rollouts.png'}" in result.output and (out / "rollouts.png").is_file()
 
 
 def test_a_system_without_its_demonstrations_gets_a_dash() -> None:

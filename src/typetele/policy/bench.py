@@ -7,7 +7,8 @@ same seeds for both systems) and count the successes. A system that cannot recor
 ``demos`` successful demonstrations within ``max_attempts`` seeds gets "-", as in the paper.
 Every stage keeps its files under ``out/<task>/<system>/`` (``demos.zarr``, ``policy/``,
 ``videos/``); a rerun reuses a store of exactly ``demos`` episodes of the task and system
-and resumes training from its checkpoint.
+and resumes training from its checkpoint. ``out/rollouts.png`` shows a rollout of each
+(:mod:`typetele.policy.sheet`).
 """
 
 from __future__ import annotations
@@ -215,6 +216,12 @@ def run_policy_bench(config: PolicyBenchConfig, *, log: Callable[[str], None] | 
     out.mkdir(parents=True, exist_ok=True)
     (out / "results.json").write_text(json.dumps(result, indent=2) + "\n", "utf-8")
     (out / "table.md").write_text(markdown_table(rows, details) + "\n", "utf-8")
+    if config.videos:
+        from typetele.policy.sheet import write_bench_sheet
+
+        sheet = write_bench_sheet(out / "results.json")
+        if sheet is not None:
+            say(f"rollout pictures: {sheet}")
     return result
 
 
