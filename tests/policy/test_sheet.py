@@ -87,3 +87,19 @@ def test_the_command_writes_where_it_is_told(tmp_path: Path) -> None:
     result = CliRunner().invoke(app, ["policy", "sheet", str(_results(tmp_path)), "--out", str(out)])
     assert result.exit_code == 0, result.output
     assert out.is_file() and Image.open(out).size[1] == ROW_H
+
+
+def test_several_runs_make_one_sheet_in_the_papers_order(tmp_path: Path) -> None:
+    first = _results(tmp_path / "pick_place_run")
+    scissors = tmp_path / "scissors_run"
+    _video(scissors / "scissors" / "type_guided" / "videos" / "scissors_seed0060.mp4", 6, red=True)
+    later = scissors / "results.json"
+    later.write_text(json.dumps({"details": [{"task": "scissors", "system": "type_guided", "rollouts": [
+        {"seed": 60, "success": True, "success_s": 0.3, "video": "gone/scissors_seed0060.mp4"}]}]}))
+    out = tmp_path / "table2.png"
+    assert write_bench_sheet([later, first], out) == out  # given scissors first, drawn after pick and place
+    sheet = np.asarray(Image.open(out).convert("RGB")).astype(int)
+    assert sheet.shape[0] == 2 * ROW_H
+    x = LABEL_W + round(64 * ROW_H / 48) // 2
+    assert np.all(np.abs(sheet[ROW_H // 2, x] - 0) <= 10)  # pick_place seed 7's first frame: black
+    assert np.all(np.abs(sheet[ROW_H + ROW_H // 2, x] - np.array(RED)) <= 16)  # then the scissors row

@@ -154,18 +154,19 @@ def rollout(
 @app.command("sheet")
 @wrap_errors
 def sheet(
-    results: Path = typer.Argument(..., help="The results.json of `typetele bench policy`."),
-    out: Path | None = typer.Option(None, "--out", help="PNG to write (default: rollouts.png beside RESULTS)."),
+    results: list[Path] = typer.Argument(..., help="One or more results.json of `typetele bench policy`."),
+    out: Path | None = typer.Option(None, "--out", help="PNG to write (default: rollouts.png beside the first)."),
 ) -> None:
-    """Draw one rollout of each task and system of a bench run: its first success (else its first rollout) at
-    four moments, camera beside the point cloud the policy saw."""
+    """Draw one rollout of each task and system of finished bench runs, in the paper's order: its first success
+    (else its first rollout) at four moments, camera beside the point cloud the policy saw."""
     from typetele.policy.sheet import write_bench_sheet
 
-    if not results.is_file():
-        raise typer.BadParameter(f"{results} is not a file; valid: the results.json of `typetele bench policy`")
+    for path in results:
+        if not path.is_file():
+            raise typer.BadParameter(f"{path} is not a file; valid: the results.json of `typetele bench policy`")
     written = write_bench_sheet(results, out)
     if written is None:
-        err_console.print(f"no rollout in {results} has a video (a '-' cell, or a run with --no-videos)",
-                          highlight=False, markup=False, soft_wrap=True)
+        err_console.print(f"no rollout in {', '.join(map(str, results))} has a video (a '-' cell, or a run with "
+                          "--no-videos)", highlight=False, markup=False, soft_wrap=True)
         raise typer.Exit(1)
     typer.echo(f"rollout sheet: {written}")

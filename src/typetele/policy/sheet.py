@@ -2,9 +2,10 @@
 
 A rollout video's frames are the camera image beside the point cloud the policy saw
 (:func:`typetele.policy.rollout.run_rollouts`). :func:`bench_sheet` draws one row per task
-and system of a ``bench policy`` results file: its label (task, system, successes, which
-rollout), then :data:`MOMENTS` frames of that rollout from its first frame to its last, each
-marked with its time. The rollout shown is the cell's first success, else its first rollout.
+and system of one or more ``bench policy`` results files, in the paper's order: its label
+(task, system, successes, which rollout), then :data:`MOMENTS` frames of that rollout from its
+first frame to its last, each marked with its time. The rollout shown is the cell's first
+success, else its first rollout.
 """
 
 from __future__ import annotations
@@ -80,19 +81,28 @@ def locate_video(recorded: str, root: Path, task: str, system: str) -> Path:
     return root / task / system / "videos" / path.name
 
 
-def bench_sheet(results: Mapping[str, Any], root: Path, *, moments: int = MOMENTS):
-    """A PIL image: one row per task and system of ``results`` with a rollout video; ``None`` if none has one.
+def bench_sheet(runs: Sequence[tuple[Mapping[str, Any], Path]], *, moments: int = MOMENTS):
+    """A PIL image: one row per task and system with a rollout video, in the paper's order; ``None`` if none has one.
 
     Args:
-        results: the ``results.json`` of ``typetele bench policy`` (``details`` with ``rollouts``).
-        root: the folder of that file (the bench's ``--out``), to find the videos in.
+        runs: ``(results, root)`` per bench run: its ``results.json`` (``details`` with ``rollouts``) and the
+            folder of that file (the bench's ``--out``), to find the videos in. Several runs (one cell each,
+            say) make one sheet.
     """
     from PIL import Image, ImageDraw
 
+    from typetele.experiment.report import SYSTEM_ORDER
     from typetele.sim.tasks import TASKS
 
+    def paper_order(item: tuple[Mapping[str, Any], Path]) -> tuple[int, int]:
+        detail = item[0]
+        task_rank = list(TASKS).index(detail["task"]) if detail["task"] in TASKS else len(TASKS)
+        system_rank = SYSTEM_ORDER.index(detail["system"]) if detail["system"] in SYSTEM_ORDER else len(SYSTEM_ORDER)
+        return task_rank, system_rank
+
+    cells = sorted(((d, root) for results, root in runs for d in results.get("details", [])), key=paper_order)
     rows: list[tuple[str, list[npt.NDArray[np.uint8]], list[str]]] = []
-    for detail in results.get("details", []):
+    for detail, root in cells:
         rollouts = detail.get("rollouts") or []
         shown = shown_rollout(rollouts)
         if shown is None:
@@ -123,22 +133,26 @@ def bench_sheet(results: Mapping[str, Any], root: Path, *, moments: int = MOMENT
     return sheet
 
 
-def write_bench_sheet(results_file: Path | str, out: Path | str | None = None) -> Path | None:
-    """Draw :func:`bench_sheet` of a ``results.json`` to ``out`` (default: ``rollouts.png`` beside it).
+def write_bench_sheet(results_files: Path | str | Sequence[Path | str], out: Path | str | None = None) -> Path | None:
+    """Draw :func:`bench_sheet` of one or more ``results.json`` to ``out`` (default: ``rollouts.png`` beside the first).
 
     Returns the PNG written, or ``None`` when no cell has a rollout video.
     """
     import json
 
-    results_file = Path(results_file)
-    try:
-        results = json.loads(results_file.read_text("utf-8"))
-    except (OSError, ValueError) as exc:
-        raise PolicyError(f"cannot read the bench results {results_file}: {exc}") from exc
-    sheet = bench_sheet(results, results_file.parent)
+    files = [Path(results_files)] if isinstance(results_files, (str, Path)) else [Path(f) for f in results_files]
+    if not files:
+        raise PolicyError("no bench results to draw; valid: one or more results.json of `typetele bench policy`")
+    runs = []
+    for results_file in files:
+        try:
+            runs.append((json.loads(results_file.read_text("utf-8")), results_file.parent))
+        except (OSError, ValueError) as exc:
+            raise PolicyError(f"cannot read the bench results {results_file}: {exc}") from exc
+    sheet = bench_sheet(runs)
     if sheet is None:
         return None
-    target = Path(out) if out is not None else results_file.parent / "rollouts.png"
+    target = Path(out) if out is not None else files[0].parent / "rollouts.png"
     target.parent.mkdir(parents=True, exist_ok=True)
     sheet.save(target)
     return target
