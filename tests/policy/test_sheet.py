@@ -80,6 +80,11 @@ def test_a_missing_video_or_a_broken_results_file_is_named(tmp_path: Path) -> No
     path.write_text("{not json")
     with pytest.raises(PolicyError, match="cannot read the bench results"):
         write_bench_sheet(path)
+    for wrong in ([1, 2], {"details": [{"task": "pick_place"}]}, {"details": [{"task": "x", "system": "y",
+                                                                              "rollouts": "all"}]}):
+        path.write_text(json.dumps(wrong))
+        with pytest.raises(PolicyError, match=r"is not the results\.json of `typetele bench policy`"):
+            write_bench_sheet(path)
 
 
 def test_the_command_writes_where_it_is_told(tmp_path: Path) -> None:

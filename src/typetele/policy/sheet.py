@@ -146,9 +146,16 @@ def write_bench_sheet(results_files: Path | str | Sequence[Path | str], out: Pat
     runs = []
     for results_file in files:
         try:
-            runs.append((json.loads(results_file.read_text("utf-8")), results_file.parent))
+            results = json.loads(results_file.read_text("utf-8"))
         except (OSError, ValueError) as exc:
             raise PolicyError(f"cannot read the bench results {results_file}: {exc}") from exc
+        details = results.get("details") if isinstance(results, dict) else None
+        if not isinstance(details, list) or not all(
+                isinstance(d, dict) and isinstance(d.get("task"), str) and isinstance(d.get("system"), str)
+                and isinstance(d.get("rollouts", []), list) for d in details):
+            raise PolicyError(f"{results_file} is not the results.json of `typetele bench policy`: it needs "
+                              '"details", a list of {"task", "system", "rollouts"}')
+        runs.append((results, results_file.parent))
     sheet = bench_sheet(runs)
     if sheet is None:
         return None
