@@ -170,3 +170,24 @@ def test_the_screen_and_the_recording_use_the_same_operator_model(monkeypatch: p
             collector.close()
         assert used == {"screen": operator, "record": operator}
     assert DemoSettings().operator == "scripted"
+
+
+def test_the_results_name_the_seed_of_each_demonstration(monkeypatch: pytest.MonkeyPatch, tmp_path: Path) -> None:
+    """Trials replaced by a test double (seed 1 alone succeeds; nothing is simulated): the cell that could not
+    collect its two demonstrations is '-', and its details say which seed made the one it did record."""
+    import typetele.experiment.runner as runner_module
+    from typetele.policy.bench import run_policy_bench
+    from typetele.policy.demos import DemoCollector
+
+    from .conftest import PICK_PLACE_PLAN
+
+    monkeypatch.setattr(runner_module, "retrieve_plans", lambda tasks: {"pick_place": PICK_PLACE_PLAN})
+    monkeypatch.setattr(DemoCollector, "screen", lambda self, task, system, seed: seed == 1)
+    monkeypatch.setattr(DemoCollector, "record", lambda self, task, system, seed, writer: True)
+    report = run_policy_bench(PolicyBenchConfig(tasks=["pick_place"], systems=["type_guided"], demos=2, rollouts=1,
+                                                max_attempts=3, out=tmp_path, width=32, height=24))
+    assert report["results"] == [{"task": "pick_place", "system": "type_guided", "successes": None, "rollouts": 0,
+                                  "demos": 1, "train_s": None}]
+    assert report["details"][0]["demo_seeds"] == [1]
+    assert json.loads((tmp_path / "results.json").read_text())["details"][0]["demo_seeds"] == [1]
+    assert not (tmp_path / "rollouts.png").exists()  # no rollout, no sheet

@@ -211,3 +211,34 @@ def test_lerobot_export_reads_back_as_the_store(pick_place_demos: Path, tmp_path
     again = CliRunner().invoke(app, ["dataset", "export", str(pick_place_demos), "--format", "lerobot",
                                      "--out", str(out)])
     assert again.exit_code == 2 and "not an empty folder" in again.output
+
+
+def test_a_demonstration_replayed_through_the_rollout_rig_does_the_task_again(pick_place_demos: Path,
+                                                                               tmp_path: Path) -> None:
+    """Episode 1 was recorded on seed 1 (the fixture's collection says so): its actions, one per frame, held as a
+    rollout holds them, put the ball in the basket again; the store's task is the default and no other is taken."""
+    result = CliRunner().invoke(app, ["policy", "replay", "--data", str(pick_place_demos), "--episode", "1",
+                                      "--seed", "1", "--video", str(tmp_path), "--json"])
+    assert result.exit_code == 0, result.output
+    report = _last_json(result.output)
+    assert report["task"] == "pick_place" and report["success"], report
+    assert report["success_s"] <= report["recorded_s"] + 1.0  # about when the demonstration itself ended
+    assert Path(report["video"]).is_file()
+    wrong = CliRunner().invoke(app, ["policy", "replay", "--data", str(pick_place_demos), "--seed", "1",
+                                     "--task", "kettle"])
+    assert wrong.exit_code == 2 and "recorded 'pick_place', not 'kettle'" in wrong.output
+    missing = CliRunner().invoke(app, ["policy", "replay", "--data", str(pick_place_demos), "--episode", "5",
+                                       "--seed", "1"])
+    assert missing.exit_code == 2 and "there is no episode 5" in missing.output
+
+
+def test_a_replay_runner_plays_the_actions_in_order_and_holds_the_last() -> None:
+    from typetele.policy.replay import ReplayRunner
+
+    runner = ReplayRunner(np.arange(6, dtype=np.float32).reshape(3, 2))
+    seen = [runner.act(None, None)[0] for _ in range(5)]
+    assert seen == [0.0, 2.0, 4.0, 4.0, 4.0]
+    runner.reset(7)
+    assert runner.act(None, None)[0] == 0.0 and runner.inference_s == []
+    with pytest.raises(PolicyError, match="needs"):
+        ReplayRunner(np.zeros((0, 44)))

@@ -151,6 +151,34 @@ def rollout(
         print_json(report)
 
 
+@app.command("replay")
+@wrap_errors
+def replay(
+    data: Path = typer.Option(..., "--data", callback=_existing_folder, help="A dataset store (a .zarr folder)."),
+    episode: int = typer.Option(0, "--episode", min=0, help="Episode of the store to play back."),
+    seed: int = typer.Option(..., "--seed", min=0, help="The seed the episode was recorded on (the bench's log "
+                                                         "names it)."),
+    task: str | None = typer.Option(None, "--task", help="Task (default: the store's)."),
+    video: Path | None = typer.Option(None, "--video", callback=folder_path, help="Folder for the replay's mp4."),
+    max_seconds: float | None = typer.Option(None, "--max-seconds", callback=positive,
+                                             help="Cut the replay after this many simulated s "
+                                                  "(default: 1.5 x the task's time limit)."),
+    json_output: bool = typer.Option(False, "--json", help="End with one JSON line of the result."),
+) -> None:
+    """Play a recorded episode's actions back open loop through the rollout's rig, as a rollout runs: does the
+    rig do again what the demonstration did? (If not, no policy copying the demonstrations can.)"""
+    from typetele.policy.replay import replay_episode
+
+    result = replay_episode(data, episode, seed, task=task, video_dir=video, limit_s=max_seconds)
+    outcome = (f"success at {result['success_s']:.1f} s" if result["success"]
+               else f"no success in {result['duration_s']:.1f} s")
+    typer.echo(f"{result['task']} episode {episode} ({result['recorded_frames']} frames, {result['recorded_s']:.1f} s "
+               f"recorded) replayed on seed {seed}: {outcome}" + (f"; video {result['video']}" if result["video"]
+                                                                   else ""))
+    if json_output:
+        print_json(result)
+
+
 @app.command("sheet")
 @wrap_errors
 def sheet(

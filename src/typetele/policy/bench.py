@@ -179,7 +179,7 @@ def run_policy_bench(config: PolicyBenchConfig, *, log: Callable[[str], None] | 
                 store = folder / "demos.zarr"
                 if _store_has(store, task, system, config.demos):
                     say(f"{task} {system}: reusing the {config.demos} demonstrations in {store}")
-                    collected = config.demos
+                    collected, demo_seeds = config.demos, None  # recorded by an earlier run
                 else:
                     if store.exists():
                         shutil.rmtree(store)
@@ -188,8 +188,10 @@ def run_policy_bench(config: PolicyBenchConfig, *, log: Callable[[str], None] | 
                     with torch_threads_kept():
                         collection = collector().collect(task, system, config.demos, store, seed=config.seed,
                                                          max_attempts=config.attempts, log=say)
-                    collected = len(collection.demo_seeds)
+                    collected, demo_seeds = len(collection.demo_seeds), list(collection.demo_seeds)
                 detail: dict[str, Any] = {"task": task, "system": system, "store": str(store), "demos": collected}
+                if demo_seeds is not None:
+                    detail["demo_seeds"] = demo_seeds  # episode k of the store was recorded on demo_seeds[k]
                 if collected < config.demos:
                     say(f"{task} {system}: only {collected} of {config.demos} demonstrations in {config.attempts} "
                         "attempts: '-'")

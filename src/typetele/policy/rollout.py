@@ -21,7 +21,7 @@ from collections import deque
 from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, Protocol
 
 import numpy as np
 import numpy.typing as npt
@@ -56,6 +56,16 @@ class RolloutResult:
 
     def as_dict(self) -> dict[str, Any]:
         return asdict(self)
+
+
+class ActionSource(Protocol):
+    """What drives a rollout: an action (44,) per recorded frame from that frame's observation."""
+
+    inference_s: list[float]
+
+    def reset(self, seed: int | None = None) -> None: ...
+
+    def act(self, cloud: npt.ArrayLike, state: npt.ArrayLike) -> F32Array: ...
 
 
 class ChunkRunner:
@@ -145,7 +155,7 @@ class SimPolicyRig:
                            rig.hands["right"].read_joints())
         return cloud, state, frame.rgb
 
-    def run(self, runner: ChunkRunner, seed: int, *, limit_s: float | None = None, hold_s: float = 0.2,
+    def run(self, runner: ActionSource, seed: int, *, limit_s: float | None = None, hold_s: float = 0.2,
             video: Path | None = None, on_frame: Callable[[float], None] | None = None) -> RolloutResult:
         """One rollout on ``seed``; ``limit_s`` defaults to 1.5 x the task's time limit (as the demonstrations)."""
         from typetele.control.arm_controller import ArmController
