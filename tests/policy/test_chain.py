@@ -242,3 +242,28 @@ def test_a_replay_runner_plays_the_actions_in_order_and_holds_the_last() -> None
     assert runner.act(None, None)[0] == 0.0 and runner.inference_s == []
     with pytest.raises(PolicyError, match="needs"):
         ReplayRunner(np.zeros((0, 44)))
+
+
+def test_interpolated_execution_replays_the_demonstration_and_still_stops_on_a_non_finite_action(
+        pick_place_demos: Path) -> None:
+    """With targets moved from each action towards the next over the frame, the replay does the task again; a NaN
+    next action is never blended into a target: the frame before holds, the NaN frame stops the robot."""
+    from typetele.policy.replay import ReplayRunner, replay_episode
+    from typetele.policy.rollout import SimPolicyRig
+    from typetele.policy.train import observation_settings
+    from typetele.record.reader import DatasetReader
+
+    report = replay_episode(pick_place_demos, 1, 1, execution="interpolate")
+    assert report["success"] and report["execution"] == "interpolate", report
+    reader = DatasetReader(pick_place_demos)
+    actions = np.asarray(reader.episode(0).array("action"))[:20].copy()
+    actions[8] = np.nan
+    rig = SimPolicyRig("pick_place", observation_settings(reader.metadata, 512), reader.fps)
+    try:
+        with pytest.raises(PolicyError, match=r"non-finite action at t = 0\.5\d s; the robot was stopped"):
+            rig.run(ReplayRunner(actions), 0, execution="interpolate")
+        assert rig.estop.engaged
+        with pytest.raises(PolicyError, match="unknown execution 'teleport'"):
+            rig.run(ReplayRunner(actions), 0, execution="teleport")
+    finally:
+        rig.close()

@@ -7,6 +7,7 @@ from pathlib import Path
 import typer
 
 from typetele.cli.common import folder_path, make_app, positive, print_json, wrap_errors
+from typetele.cli.policy_cmds import EXECUTION_HELP, known_execution
 
 app = make_app()
 
@@ -256,6 +257,7 @@ def policy(
     rollout_seconds: float | None = typer.Option(None, "--rollout-seconds", callback=positive,
                                                  help="Longest rollout, simulated s (default: 1.5 x the limit)."),
     videos: bool = typer.Option(True, "--videos/--no-videos", help="Write a video of every rollout."),
+    execution: str = typer.Option("hold", "--execution", callback=known_execution, help=EXECUTION_HELP),
     json_output: bool = typer.Option(False, "--json", help="End with one JSON line: {\"results\": [...]}."),
 ) -> None:
     """The paper's Table 2 in simulation: iDP3 policies from each system's demonstrations, rolled out."""
@@ -266,7 +268,8 @@ def policy(
     chosen = [s.strip() for s in systems.split(",") if s.strip()]
     config = PolicyBenchConfig(tasks=names, systems=chosen, demos=demos, rollouts=rollouts, preset=preset, seed=seed,
                                out=out, max_attempts=max_attempts, steps=steps, width=width, height=height,
-                               threads=threads, rollout_s=rollout_seconds, videos=videos)
+                               threads=threads, rollout_s=rollout_seconds, videos=videos,
+                               execution=execution)
     report = run_policy_bench(config, log=lambda text: typer.echo(text, err=True))
     typer.echo(markdown_table(report["results"], report["details"]))
     typer.echo(f"\nrollout seeds {report['rollout_seeds'][0]}..{report['rollout_seeds'][-1]}; "

@@ -15,6 +15,17 @@ from typetele.cli.common import err_console, folder_path, make_app, positive, pr
 app = make_app()
 PRESET_NAMES = ("ci", "cpu", "paper")  # typetele.policy.config.PRESETS, without importing it here
 ROTATION_NAMES = ("6d", "rotvec")  # typetele.policy.wrist_rotation.ROTATIONS
+EXECUTION_NAMES = ("hold", "interpolate")  # typetele.policy.rollout.EXECUTIONS
+
+
+def known_execution(value: str) -> str:
+    if value not in EXECUTION_NAMES:
+        raise typer.BadParameter(f"{value!r} is not one of {', '.join(EXECUTION_NAMES)}")
+    return value
+
+
+EXECUTION_HELP = ("How each frame's action becomes the controllers' target: hold (until the next frame) or "
+                  "interpolate (towards the chunk's next action over the frame).")
 
 
 def _known_preset(value: str | None) -> str | None:
@@ -131,6 +142,7 @@ def rollout(
                                              help="Cut each rollout after this many simulated s "
                                                   "(default: 1.5 x the task's time limit)."),
     threads: int | None = typer.Option(None, "--threads", min=1, help="CPU threads for torch (default: all)."),
+    execution: str = typer.Option("hold", "--execution", callback=known_execution, help=EXECUTION_HELP),
     json_output: bool = typer.Option(False, "--json", help="End with one JSON line of the results."),
 ) -> None:
     """Run the policy closed loop in the simulator on each seed; the task's success check decides."""
@@ -139,7 +151,7 @@ def rollout(
 
     set_threads(threads)
     report = run_rollouts(checkpoint, task, parse_seeds(seeds), video_dir=video, limit_s=max_seconds,
-                          log=lambda text: err_console.print(text, highlight=False, markup=False))
+                          execution=execution, log=lambda text: err_console.print(text, highlight=False, markup=False))
     for r in report["results"]:
         typer.echo(f"seed {r['seed']:>6}: {'success' if r['success'] else 'failed '} {r['duration_s']:6.1f} s "
                    f"simulated, {r['frames']} frames, {r['inferences']} inferences"
@@ -163,18 +175,20 @@ def replay(
     max_seconds: float | None = typer.Option(None, "--max-seconds", callback=positive,
                                              help="Cut the replay after this many simulated s "
                                                   "(default: 1.5 x the task's time limit)."),
+    execution: str = typer.Option("hold", "--execution", callback=known_execution, help=EXECUTION_HELP),
     json_output: bool = typer.Option(False, "--json", help="End with one JSON line of the result."),
 ) -> None:
     """Play a recorded episode's actions back open loop through the rollout's rig, as a rollout runs: does the
     rig do again what the demonstration did? (If not, no policy copying the demonstrations can.)"""
     from typetele.policy.replay import replay_episode
 
-    result = replay_episode(data, episode, seed, task=task, video_dir=video, limit_s=max_seconds)
+    result = replay_episode(data, episode, seed, task=task, video_dir=video, limit_s=max_seconds,
+                            execution=execution)
     outcome = (f"success at {result['success_s']:.1f} s" if result["success"]
                else f"no success in {result['duration_s']:.1f} s")
+    shown = f"; video {result['video']}" if result["video"] else ""
     typer.echo(f"{result['task']} episode {episode} ({result['recorded_frames']} frames, {result['recorded_s']:.1f} s "
-               f"recorded) replayed on seed {seed}: {outcome}" + (f"; video {result['video']}" if result["video"]
-                                                                   else ""))
+               f"recorded) replayed on seed {seed} ({execution}): {outcome}{shown}")
     if json_output:
         print_json(result)
 

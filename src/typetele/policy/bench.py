@@ -56,6 +56,7 @@ class PolicyBenchConfig:
         threads: CPU threads for torch (``None``: torch's default).
         rollout_s: longest rollout, simulated s (default: 1.5 x the task's time limit).
         videos: write a video of every rollout.
+        execution: how the rollouts turn actions into targets (``hold`` or ``interpolate``).
     """
 
     tasks: Sequence[str]
@@ -72,6 +73,7 @@ class PolicyBenchConfig:
     threads: int | None = None
     rollout_s: float | None = None
     videos: bool = True
+    execution: str = "hold"
 
     def __post_init__(self) -> None:
         from typetele.policy.config import preset
@@ -203,7 +205,8 @@ def run_policy_bench(config: PolicyBenchConfig, *, log: Callable[[str], None] | 
                 trained = train_policy(store, folder / "policy", policy_config, log=say, progress=progress)
                 say(f"{task} {system}: rolling out on seeds {seeds[0]}..{seeds[-1]} ...")
                 report = run_rollouts(folder / "policy", task, seeds, limit_s=config.rollout_s,
-                                      video_dir=folder / "videos" if config.videos else None, log=say)
+                                      video_dir=folder / "videos" if config.videos else None, log=say,
+                                      execution=config.execution)
                 rows.append({"task": task, "system": system, "successes": report["successes"],
                              "rollouts": report["rollouts"], "demos": collected, "train_s": trained["train_s"]})
                 detail.update({"train": trained, "inference_hz": report["inference_hz"],

@@ -44,10 +44,16 @@ class ReplayRunner:
         self.frame += 1
         return action.copy()
 
+    def peek(self) -> F32Array | None:
+        return self.actions[self.frame].copy() if self.frame < len(self.actions) else None
+
 
 def replay_episode(store: Path | str, episode: int, seed: int, *, task: str | None = None,
-                   video_dir: Path | str | None = None, limit_s: float | None = None) -> dict[str, Any]:
+                   video_dir: Path | str | None = None, limit_s: float | None = None,
+                   execution: str = "hold") -> dict[str, Any]:
     """Replay episode ``episode`` of ``store`` on ``seed`` (``task``: default the store's) and judge it.
+
+    ``execution``: as :meth:`~typetele.policy.rollout.SimPolicyRig.run` (``hold`` or ``interpolate``).
 
     Returns:
         ``{"task", "store", "episode", "seed", "recorded_frames", "recorded_s", "success", "success_s",
@@ -74,9 +80,10 @@ def replay_episode(store: Path | str, episode: int, seed: int, *, task: str | No
     rig = SimPolicyRig(task, observation_settings(reader.metadata, points), float(reader.fps))
     video = None if video_dir is None else Path(video_dir) / f"{task}_episode{episode:03d}_seed{seed:04d}.mp4"
     try:
-        result = rig.run(ReplayRunner(actions), seed, limit_s=limit_s, video=video)
+        result = rig.run(ReplayRunner(actions), seed, limit_s=limit_s, video=video, execution=execution)
     finally:
         rig.close()
-    return {"task": task, "store": str(store), "episode": episode, "seed": seed, "recorded_frames": len(actions),
+    return {"task": task, "store": str(store), "episode": episode, "seed": seed, "execution": execution,
+            "recorded_frames": len(actions),
             "recorded_s": round(len(actions) / float(reader.fps), 3), "success": result.success,
             "success_s": result.success_s, "duration_s": result.duration_s, "video": result.video}

@@ -30,6 +30,9 @@ from typetele.policy.errors import PolicyError
 from typetele.policy.wrist_rotation import decode, encode
 
 F32Array = npt.NDArray[np.float32]
+SIDES = ("left", "right")
+#: how a rollout turns the policy's actions (one per recorded frame) into controller targets; see SimPolicyRig.run
+EXECUTIONS = ("hold", "interpolate")
 
 
 @dataclass(frozen=True)
@@ -66,6 +69,10 @@ class ActionSource(Protocol):
     def reset(self, seed: int | None = None) -> None: ...
 
     def act(self, cloud: npt.ArrayLike, state: npt.ArrayLike) -> F32Array: ...
+
+    def peek(self) -> F32Array | None:
+        """The next frame's action when it is already known (the rest of a chunk), else ``None``."""
+        ...
 
 
 class ChunkRunner:
@@ -115,6 +122,9 @@ class ChunkRunner:
             self.inference_s.append(time.perf_counter() - start)
         return self._chunk.popleft()
 
+    def peek(self) -> F32Array | None:
+        return self._chunk[0] if self._chunk else None
+
 
 class SimPolicyRig:
     """A simulated task scene observed and driven as in the recordings (see the module docstring).
@@ -156,8 +166,16 @@ class SimPolicyRig:
         return cloud, state, frame.rgb
 
     def run(self, runner: ActionSource, seed: int, *, limit_s: float | None = None, hold_s: float = 0.2,
-            video: Path | None = None, on_frame: Callable[[float], None] | None = None) -> RolloutResult:
-        """One rollout on ``seed``; ``limit_s`` defaults to 1.5 x the task's time limit (as the demonstrations)."""
+            video: Path | None = None, on_frame: Callable[[float], None] | None = None,
+            execution: str = "hold") -> RolloutResult:
+        """One rollout on ``seed``; ``limit_s`` defaults to 1.5 x the task's time limit (as the demonstrations).
+
+        ``execution``: ``hold`` keeps each frame's action as the target until the next frame; ``interpolate``
+        moves the targets from each action towards the next one of the chunk over the frame, as the operator's
+        targets moved between the recorded frames (the last action of a chunk is held).
+        """
+        if execution not in EXECUTIONS:
+            raise PolicyError(f"unknown execution {execution!r}; valid: {', '.join(EXECUTIONS)}")
         from typetele.control.arm_controller import ArmController
         from typetele.control.hand_controller import HandController
         from typetele.record.frame import unpack_poses
@@ -182,6 +200,7 @@ class SimPolicyRig:
         limit = limit_s or 1.5 * float(sim.task.time_limit)  # type: ignore[attr-defined]
         period, frame_period = 1.0 / cfg.rate_hz, 1.0 / self.fps
         t0, frames, ticks = sim.time, 0, 0
+        frame_start, following = t0, None
         pictures: list[npt.NDArray[np.uint8]] = []
         try:
             while sim.time - t0 < limit - 1e-9:
@@ -200,8 +219,18 @@ class SimPolicyRig:
                             hand.tick(period)
                         raise PolicyError(f"rollout of {self.task_name} seed {seed}: the policy produced a "
                                           f"non-finite action at t = {now - t0:.2f} s; the robot was stopped")
-                    left, right, q_left, q_right = unpack_poses(action)
-                    for side, pose, q in (("left", left, q_left), ("right", right, q_right)):
+                    frame_start = now
+                    following = runner.peek() if execution == "interpolate" else None
+                    if following is not None and not np.all(np.isfinite(following)):
+                        following = None  # held; the next frame stops the robot on it
+                    if following is None:
+                        left, right, q_left, q_right = unpack_poses(action)
+                        for side, pose, q in (("left", left, q_left), ("right", right, q_right)):
+                            arms[side].set_target(wrists.target(side, pose), stamp=now)
+                            hands[side].set_target(q)
+                if following is not None:
+                    fraction = min(1.0, (now - frame_start) / frame_period)
+                    for side, pose, q in zip(SIDES, *blend(action, following, fraction), strict=True):
                         arms[side].set_target(wrists.target(side, pose), stamp=now)
                         hands[side].set_target(q)
                 for arm in arms.values():
@@ -233,6 +262,23 @@ class SimPolicyRig:
                              inference_s=round(float(np.mean(inference)) if inference else 0.0, 4), video=written)
 
 
+def blend(action: npt.ArrayLike, following: npt.ArrayLike, fraction: float) -> tuple[tuple, tuple]:
+    """Targets ``fraction`` (0..1) of the way from ``action`` to ``following`` (both (44,) recorded layout).
+
+    Returns:
+        (left wrist, right wrist) poses (positions lerped, orientations slerped) and (left, right) (16,) joints.
+    """
+    from typetele.core.rotations import quat_slerp
+    from typetele.devices.robot import Pose
+    from typetele.record.frame import unpack_poses
+
+    a, b = unpack_poses(action), unpack_poses(following)
+    poses = tuple(Pose(pa.pos + fraction * (pb.pos - pa.pos), quat_slerp(pa.quat, pb.quat, fraction))
+                  for pa, pb in zip(a[:2], b[:2], strict=True))
+    joints = tuple(qa + fraction * (qb - qa) for qa, qb in zip(a[2:], b[2:], strict=True))
+    return poses, joints
+
+
 def _video_frame(rgb: npt.NDArray[np.uint8], cloud: F32Array) -> npt.NDArray[np.uint8]:
     """The camera image beside a picture of the cloud the policy saw."""
     from typetele.record.cloud_view import CloudView
@@ -243,8 +289,10 @@ def _video_frame(rgb: npt.NDArray[np.uint8], cloud: F32Array) -> npt.NDArray[np.
 
 def run_rollouts(checkpoint: Path | str, task: str, seeds: Sequence[int], *, video_dir: Path | str | None = None,
                  limit_s: float | None = None, device: str | None = None,
-                 log: Callable[[str], None] | None = None) -> dict[str, Any]:
+                 log: Callable[[str], None] | None = None, execution: str = "hold") -> dict[str, Any]:
     """Roll the checkpoint's policy out on ``task`` for each seed; a summary with one entry per rollout.
+
+    ``execution``: how actions become targets (:meth:`SimPolicyRig.run`).
 
     Returns:
         ``{"task", "checkpoint", "successes", "rollouts", "inference_hz", "results": [...]}``.
@@ -256,6 +304,8 @@ def run_rollouts(checkpoint: Path | str, task: str, seeds: Sequence[int], *, vid
 
     say = log or (lambda text: None)
     make_task(task)  # an unknown task is refused before the model loads
+    if execution not in EXECUTIONS:
+        raise PolicyError(f"unknown execution {execution!r}; valid: {', '.join(EXECUTIONS)}")
     if not seeds:
         raise PolicyError("no seeds to roll out on; valid: one or more seeds, e.g. --seeds 100-109")
     device = device or ("cuda" if torch.cuda.is_available() else "cpu")
@@ -275,7 +325,7 @@ def run_rollouts(checkpoint: Path | str, task: str, seeds: Sequence[int], *, vid
     try:
         for seed in seeds:
             video = None if video_dir is None else Path(video_dir) / f"{task}_seed{seed:04d}.mp4"
-            result = rig.run(runner, seed, limit_s=limit_s, video=video)
+            result = rig.run(runner, seed, limit_s=limit_s, video=video, execution=execution)
             results.append(result)
             say(f"{task} seed {seed}: {'success' if result.success else 'failed'} after {result.duration_s:.1f} s "
                 f"simulated ({result.wall_s:.1f} s wall, {result.inferences} inferences of "
@@ -284,6 +334,7 @@ def run_rollouts(checkpoint: Path | str, task: str, seeds: Sequence[int], *, vid
         limits.restore_original_limits()
         rig.close()
     times = runner.inference_s
-    return {"task": task, "checkpoint": str(checkpoint), "successes": sum(r.success for r in results),
+    return {"task": task, "checkpoint": str(checkpoint), "execution": execution,
+            "successes": sum(r.success for r in results),
             "rollouts": len(results), "inference_hz": round(1.0 / float(np.mean(times)), 2) if times else None,
             "results": [r.as_dict() for r in results]}
