@@ -197,7 +197,8 @@ def replay(
 @wrap_errors
 def sheet(
     results: list[Path] = typer.Argument(..., help="One or more results.json of `typetele bench policy`."),
-    out: Path | None = typer.Option(None, "--out", help="PNG to write (default: rollouts.png beside the first)."),
+    out: Path | None = typer.Option(None, "--out", help="Image to write, .png, .webp or .jpg "
+                                                        "(default: rollouts.png beside the first)."),
 ) -> None:
     """Draw one rollout of each task and system of finished bench runs, in the paper's order: its first success
     (else its first rollout) at four moments, camera beside the point cloud the policy saw."""
