@@ -191,3 +191,15 @@ def test_the_results_name_the_seed_of_each_demonstration(monkeypatch: pytest.Mon
     assert report["details"][0]["demo_seeds"] == [1]
     assert json.loads((tmp_path / "results.json").read_text())["details"][0]["demo_seeds"] == [1]
     assert not (tmp_path / "rollouts.png").exists()  # no rollout, no sheet
+
+
+def test_the_commands_take_the_rollouts_executions_by_name(tmp_path: Path) -> None:
+    from typetele.cli.policy_cmds import EXECUTION_NAMES
+    from typetele.policy.rollout import EXECUTIONS
+
+    assert EXECUTION_NAMES == EXECUTIONS
+    for command in (["policy", "rollout", "--checkpoint", str(tmp_path), "--task", "pick_place", "--seeds", "1"],
+                    ["policy", "replay", "--data", str(tmp_path), "--seed", "1"],
+                    ["bench", "policy", "--out", str(tmp_path)]):
+        refused = CliRunner().invoke(app, [*command, "--execution", "teleport"])
+        assert refused.exit_code == 2 and "'teleport' is not one of hold, interpolate" in refused.output, command

@@ -8,7 +8,9 @@ the recorder did (the camera's world-frame cloud cropped, voxel- and randomly sa
 with the store's settings; the measured wrist poses and joints) and posts the next
 action of the current chunk. When a chunk is used up, the policy infers the next one
 from the last ``n_obs_steps`` observations (the first observation repeated at the
-start). A rollout ends when the success has held 0.2 s or the time limit passes.
+start). Each action is the controllers' target until the next frame (``execution="hold"``, the default), or
+the targets move from it towards the chunk's next action over the frame (``"interpolate"``). A rollout ends
+when the success has held 0.2 s or the time limit passes.
 
 A non-finite action stops the robot (emergency stop: zero twists, hands holding their
 posture) and raises :class:`PolicyError`.
@@ -33,6 +35,12 @@ F32Array = npt.NDArray[np.float32]
 SIDES = ("left", "right")
 #: how a rollout turns the policy's actions (one per recorded frame) into controller targets; see SimPolicyRig.run
 EXECUTIONS = ("hold", "interpolate")
+
+
+def check_execution(execution: str) -> None:
+    """Refuse an ``execution`` not in :data:`EXECUTIONS`."""
+    if execution not in EXECUTIONS:
+        raise PolicyError(f"unknown execution {execution!r}; valid: {', '.join(EXECUTIONS)}")
 
 
 @dataclass(frozen=True)
@@ -174,8 +182,7 @@ class SimPolicyRig:
         moves the targets from each action towards the next one of the chunk over the frame, as the operator's
         targets moved between the recorded frames (the last action of a chunk is held).
         """
-        if execution not in EXECUTIONS:
-            raise PolicyError(f"unknown execution {execution!r}; valid: {', '.join(EXECUTIONS)}")
+        check_execution(execution)
         from typetele.control.arm_controller import ArmController
         from typetele.control.hand_controller import HandController
         from typetele.record.frame import unpack_poses
@@ -295,7 +302,7 @@ def run_rollouts(checkpoint: Path | str, task: str, seeds: Sequence[int], *, vid
     ``execution``: how actions become targets (:meth:`SimPolicyRig.run`).
 
     Returns:
-        ``{"task", "checkpoint", "successes", "rollouts", "inference_hz", "results": [...]}``.
+        ``{"task", "checkpoint", "execution", "successes", "rollouts", "inference_hz", "results": [...]}``.
     """
     import torch
 
@@ -304,8 +311,7 @@ def run_rollouts(checkpoint: Path | str, task: str, seeds: Sequence[int], *, vid
 
     say = log or (lambda text: None)
     make_task(task)  # an unknown task is refused before the model loads
-    if execution not in EXECUTIONS:
-        raise PolicyError(f"unknown execution {execution!r}; valid: {', '.join(EXECUTIONS)}")
+    check_execution(execution)
     if not seeds:
         raise PolicyError("no seeds to roll out on; valid: one or more seeds, e.g. --seeds 100-109")
     device = device or ("cuda" if torch.cuda.is_available() else "cpu")
