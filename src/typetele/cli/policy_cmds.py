@@ -168,8 +168,8 @@ def rollout(
 def replay(
     data: Path = typer.Option(..., "--data", callback=_existing_folder, help="A dataset store (a .zarr folder)."),
     episode: int = typer.Option(0, "--episode", min=0, help="Episode of the store to play back."),
-    seed: int = typer.Option(..., "--seed", min=0, help="The seed the episode was recorded on (the bench's log "
-                                                         "names it)."),
+    seed: int = typer.Option(..., "--seed", min=0, help="The seed the episode was recorded on (the bench's "
+                                                         "results.json lists them as demo_seeds)."),
     task: str | None = typer.Option(None, "--task", help="Task (default: the store's)."),
     video: Path | None = typer.Option(None, "--video", callback=folder_path, help="Folder for the replay's mp4."),
     max_seconds: float | None = typer.Option(None, "--max-seconds", callback=positive,
