@@ -174,13 +174,14 @@ def test_policy_predicts_a_chunk_within_the_actions_range() -> None:
 def test_blended_targets_run_from_one_action_to_the_next() -> None:
     from typetele.core.rotations import quat_to_rotvec
     from typetele.policy.rollout import blend
+    from typetele.record.frame import unpack_poses
 
     a, b = np.zeros(44), np.zeros(44)
     a[6:9], b[6:9] = [0.4, -0.2, 1.0], [0.5, -0.1, 0.9]  # right wrist position
     b[9:12] = [0.0, 0.0, 1.2]  # right wrist turns 1.2 rad about z
     b[28:44] = 1.0  # right hand closes
     for fraction in (0.0, 0.25, 1.0):
-        (left, right), (q_left, q_right) = blend(a, b, fraction)
+        (left, right), (q_left, q_right) = blend(unpack_poses(a), unpack_poses(b), fraction)
         assert np.allclose(right.pos, a[6:9] + fraction * (b[6:9] - a[6:9]))
         assert np.allclose(quat_to_rotvec(right.quat), [0.0, 0.0, 1.2 * fraction], atol=1e-9)
         assert np.allclose(q_right, fraction) and np.allclose(q_left, 0.0) and np.allclose(left.pos, 0.0)

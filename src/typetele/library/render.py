@@ -18,6 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 import numpy.typing as npt
 
+from typetele.core.label_font import label_font
 from typetele.library.schema import ManipulationType, Part
 
 os.environ.setdefault("MUJOCO_GL", "egl")  # headless, before MuJoCo's first import picks a backend
@@ -342,15 +343,6 @@ def type_images(
 # --------------------------------------------------------------------------- sheets
 
 
-def _font(size: int):
-    from PIL import ImageFont
-
-    try:
-        return ImageFont.load_default(size=size)
-    except TypeError:  # older Pillow
-        return ImageFont.load_default()
-
-
 def _panel_grid(images: dict[str, list[npt.NDArray[np.uint8]]], label_size: int = 13):
     """PIL image: rows = views, columns = stretch | contract, each panel labelled."""
     from PIL import Image, ImageDraw
@@ -363,7 +355,8 @@ def _panel_grid(images: dict[str, list[npt.NDArray[np.uint8]]], label_size: int 
         for c, (image, posture) in enumerate(zip(images[view], ("stretch", "contract"), strict=True)):
             x, y = c * w, r * (h + LABEL_H)
             grid.paste(Image.fromarray(image), (x, y + LABEL_H))
-            draw.text((x + 6, y + 4), f"{posture} | {VIEW_TITLES[view]}", fill=(70, 70, 70), font=_font(label_size))
+            draw.text((x + 6, y + 4), f"{posture} | {VIEW_TITLES[view]}", fill=(70, 70, 70),
+                      font=label_font(label_size))
     return grid
 
 
@@ -379,8 +372,8 @@ def type_sheet(kind: ManipulationType, hand_name: str, library_vectors, role: st
     sheet.paste(grid, (0, TITLE_H))
     draw = ImageDraw.Draw(sheet)
     who = role or ("both hands" if kind.pair is not None else "")
-    draw.text((10, 6), f"{kind.name}", fill="black", font=_font(20))
-    draw.text((10, 32), f"{kind.id}, {hand_name}{', ' + who if who else ''}", fill=(90, 90, 90), font=_font(14))
+    draw.text((10, 6), f"{kind.name}", fill="black", font=label_font(20))
+    draw.text((10, 32), f"{kind.id}, {hand_name}{', ' + who if who else ''}", fill=(90, 90, 90), font=label_font(14))
     return sheet
 
 
@@ -402,8 +395,8 @@ def contact_sheet(kinds, hand_name: str, library_vectors, *, columns: int = 5, t
         x, y = (i % columns) * cell_w, (i // columns) * cell_h
         sheet.paste(grid, (x, y + label))
         draw.rectangle([x, y, x + cell_w - 1, y + cell_h - 1], outline=(200, 200, 200))
-        draw.text((x + 6, y + 4), kind.name, fill="black", font=_font(15))
+        draw.text((x + 6, y + 4), kind.name, fill="black", font=label_font(15))
         draw.text(
-            (x + 6, y + 24), f"{CATEGORY_TITLES[kind.category]} | {kind.id}", fill=(110, 110, 110), font=_font(11)
+            (x + 6, y + 24), f"{CATEGORY_TITLES[kind.category]} | {kind.id}", fill=(110, 110, 110), font=label_font(11)
         )
     return sheet

@@ -62,7 +62,6 @@ def replay_episode(store: Path | str, episode: int, seed: int, *, task: str | No
     from typetele.policy.rollout import SimPolicyRig
     from typetele.policy.train import observation_settings
     from typetele.record.reader import DatasetReader
-    from typetele.sim.tasks import make_task
 
     reader = DatasetReader(store)
     if not 0 <= episode < reader.num_episodes:
@@ -73,7 +72,6 @@ def replay_episode(store: Path | str, episode: int, seed: int, *, task: str | No
         raise PolicyError(f"{store} does not say which task it recorded; name it (--task)")
     if recorded_task and task != recorded_task:
         raise PolicyError(f"{store} recorded {recorded_task!r}, not {task!r}: its actions would drive another scene")
-    make_task(task)  # an unknown task is refused before the scene is built
     chosen = reader.episode(episode)
     actions = np.asarray(chosen.array("action"))
     points = int(reader.metadata.get("num_points") or 4096)

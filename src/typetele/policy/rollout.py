@@ -207,7 +207,7 @@ class SimPolicyRig:
         limit = limit_s or 1.5 * float(sim.task.time_limit)  # type: ignore[attr-defined]
         period, frame_period = 1.0 / cfg.rate_hz, 1.0 / self.fps
         t0, frames, ticks = sim.time, 0, 0
-        frame_start, following = t0, None
+        frame_start, segment = t0, None
         pictures: list[npt.NDArray[np.uint8]] = []
         try:
             while sim.time - t0 < limit - 1e-9:
@@ -228,16 +228,17 @@ class SimPolicyRig:
                                           f"non-finite action at t = {now - t0:.2f} s; the robot was stopped")
                     frame_start = now
                     following = runner.peek() if execution == "interpolate" else None
-                    if following is not None and not np.all(np.isfinite(following)):
-                        following = None  # held; the next frame stops the robot on it
-                    if following is None:
+                    # a non-finite next action is never blended: this frame holds, the next stops the robot
+                    segment = (None if following is None or not np.all(np.isfinite(following))
+                               else (unpack_poses(action), unpack_poses(following)))  # once a frame, not a tick
+                    if segment is None:
                         left, right, q_left, q_right = unpack_poses(action)
                         for side, pose, q in (("left", left, q_left), ("right", right, q_right)):
                             arms[side].set_target(wrists.target(side, pose), stamp=now)
                             hands[side].set_target(q)
-                if following is not None:
+                if segment is not None:
                     fraction = min(1.0, (now - frame_start) / frame_period)
-                    for side, pose, q in zip(SIDES, *blend(action, following, fraction), strict=True):
+                    for side, pose, q in zip(SIDES, *blend(*segment, fraction), strict=True):
                         arms[side].set_target(wrists.target(side, pose), stamp=now)
                         hands[side].set_target(q)
                 for arm in arms.values():
@@ -269,20 +270,19 @@ class SimPolicyRig:
                              inference_s=round(float(np.mean(inference)) if inference else 0.0, 4), video=written)
 
 
-def blend(action: npt.ArrayLike, following: npt.ArrayLike, fraction: float) -> tuple[tuple, tuple]:
-    """Targets ``fraction`` (0..1) of the way from ``action`` to ``following`` (both (44,) recorded layout).
+def blend(start: tuple, end: tuple, fraction: float) -> tuple[tuple, tuple]:
+    """Targets ``fraction`` (0..1) of the way from ``start`` to ``end``, each the
+    :func:`~typetele.record.frame.unpack_poses` of an action (44,) (left and right wrist, left and right joints).
 
     Returns:
         (left wrist, right wrist) poses (positions lerped, orientations slerped) and (left, right) (16,) joints.
     """
     from typetele.core.rotations import quat_slerp
     from typetele.devices.robot import Pose
-    from typetele.record.frame import unpack_poses
 
-    a, b = unpack_poses(action), unpack_poses(following)
     poses = tuple(Pose(pa.pos + fraction * (pb.pos - pa.pos), quat_slerp(pa.quat, pb.quat, fraction))
-                  for pa, pb in zip(a[:2], b[:2], strict=True))
-    joints = tuple(qa + fraction * (qb - qa) for qa, qb in zip(a[2:], b[2:], strict=True))
+                  for pa, pb in zip(start[:2], end[:2], strict=True))
+    joints = tuple(qa + fraction * (qb - qa) for qa, qb in zip(start[2:], end[2:], strict=True))
     return poses, joints
 
 

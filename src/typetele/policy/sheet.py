@@ -17,6 +17,7 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
+from typetele.core.label_font import label_font
 from typetele.policy.errors import PolicyError
 
 MOMENTS = 4  # frames per row
@@ -56,15 +57,6 @@ def read_moments(video: Path, moments: int = MOMENTS) -> tuple[list[npt.NDArray[
         reader.close()
     wanted = [i for i in wanted if i in kept]
     return [kept[i] for i in wanted], wanted, fps
-
-
-def _font(size: int):
-    from PIL import ImageFont
-
-    try:
-        return ImageFont.load_default(size=size)
-    except TypeError:  # older Pillow
-        return ImageFont.load_default()
 
 
 def shown_rollout(rollouts: Sequence[Mapping[str, Any]]) -> Mapping[str, Any] | None:
@@ -121,7 +113,7 @@ def bench_sheet(runs: Sequence[tuple[Mapping[str, Any], Path]], *, moments: int 
     cell_w = round(width * ROW_H / height)
     sheet = Image.new("RGB", (LABEL_W + moments * cell_w, len(rows) * ROW_H), "white")
     draw = ImageDraw.Draw(sheet)
-    font, small = _font(15), _font(13)
+    font, small = label_font(15), label_font(13)
     for r, (label, frames, times) in enumerate(rows):
         top = r * ROW_H
         draw.multiline_text((8, top + 10), label, fill=(30, 30, 30), font=font, spacing=6)
