@@ -16,7 +16,7 @@ from typetele.policy.ema import EMA, ema_decay
 from typetele.policy.encoder import MultiStagePointNet, ObservationEncoder
 from typetele.policy.model import DiffusionPolicy
 from typetele.policy.normalizer import RangeNormalizer
-from typetele.policy.unet import ConditionalUnet1D
+from typetele.policy.unet import ConditionalUnet1D, Conv1d, TracedDenoiser
 
 
 def test_presets_follow_idp3_and_the_issue() -> None:
@@ -154,6 +154,79 @@ def test_unet_shapes_film_and_horizon_check() -> None:
     assert not torch.allclose(unet(x, torch.tensor([40, 30]), cond), out)  # and so does the step
     with pytest.raises(ValueError, match="divisible by 4"):
         unet(torch.randn(2, 18, 44), steps, cond)
+
+
+@pytest.mark.parametrize(("kernel", "padding", "bias"), [(5, 2, True), (1, 0, True), (3, 1, False), (4, 0, True)])
+def test_a_batch_of_one_is_convolved_as_pytorch_convolves_it(kernel, padding, bias) -> None:
+    torch.manual_seed(0)
+    conv = Conv1d(6, 9, kernel, padding=padding, bias=bias)
+    for x in (torch.randn(1, 6, 16), torch.randn(3, 6, 16)):  # the matrix product, and PyTorch's own path
+        torch.testing.assert_close(conv(x), torch.nn.functional.conv1d(x, conv.weight, conv.bias, padding=padding))
+    x = torch.randn(1, 6, 16, requires_grad=True)
+    conv(x).square().sum().backward()  # the product path is differentiable too
+    reference = x.detach().clone().requires_grad_(True)
+    torch.nn.functional.conv1d(reference, conv.weight, conv.bias, padding=padding).square().sum().backward()
+    torch.testing.assert_close(x.grad, reference.grad)
+    strided = Conv1d(6, 9, 3, stride=2, padding=1)  # not stride 1: PyTorch's convolution
+    x = torch.randn(1, 6, 16)
+    torch.testing.assert_close(strided(x), torch.nn.functional.conv1d(x, strided.weight, strided.bias, stride=2,
+                                                                      padding=1))
+
+
+def test_the_traced_denoiser_computes_the_unet_and_follows_its_weights() -> None:
+    torch.manual_seed(0)
+    unet = ConditionalUnet1D(44, 10, step_embed_dim=16, down_dims=(16, 32, 64)).eval()
+    denoiser = TracedDenoiser(unet)
+    x, cond = torch.randn(1, 16, 44), torch.randn(1, 10)
+    with torch.no_grad():
+        for step in (0, 25, 45):  # the step is an input of the trace, not a constant of it
+            t = torch.tensor([step])
+            torch.testing.assert_close(denoiser(x, t, cond), unet(x, t, cond), rtol=1e-5, atol=1e-5)
+        batch = (torch.randn(3, 16, 44), torch.tensor([1, 2, 3]), torch.randn(3, 10))  # another shape, another trace
+        torch.testing.assert_close(denoiser(*batch), unet(*batch), rtol=1e-5, atol=1e-5)
+        for parameter in unet.parameters():  # weights loaded later are the ones used
+            parameter.mul_(0.5)
+        torch.testing.assert_close(denoiser(x, torch.tensor([25]), cond), unet(x, torch.tensor([25]), cond),
+                                   rtol=1e-5, atol=1e-5)
+    assert len(denoiser._traces) == 2
+    grad_out = denoiser(x, torch.tensor([25]), cond)  # with gradients on it is the UNet itself
+    assert grad_out.requires_grad
+
+
+def test_a_unet_that_cannot_be_traced_runs_untraced_with_a_warning(monkeypatch) -> None:
+    torch.manual_seed(0)
+    unet = ConditionalUnet1D(44, 10, step_embed_dim=16, down_dims=(16, 32, 64)).eval()
+    denoiser = TracedDenoiser(unet)
+
+    def refuse(*args, **kwargs):
+        raise RuntimeError("an operation the tracer cannot record")
+
+    monkeypatch.setattr(torch.jit, "trace", refuse)
+    x, t, cond = torch.randn(1, 16, 44), torch.tensor([5]), torch.randn(1, 10)
+    with torch.no_grad(), pytest.warns(RuntimeWarning, match="cannot record.*runs untraced"):
+        out = denoiser(x, t, cond)
+    with torch.no_grad():
+        torch.testing.assert_close(out, unet(x, t, cond))
+        torch.testing.assert_close(denoiser(x, t, cond), out)  # asked once per shape, not on every call
+
+
+def test_a_traced_rollout_runner_acts_as_the_untraced_one() -> None:
+    from typetele.policy.rollout import ChunkRunner
+
+    cfg = preset("ci")
+    torch.manual_seed(0)
+    model = DiffusionPolicy(cfg, 50, 50).eval()
+    model.action_normalizer.fit(np.random.default_rng(0).uniform(-0.5, 2.0, (100, 50)), range_eps=cfg.action_range_eps)
+    model.state_normalizer.fit(np.random.default_rng(1).uniform(-0.5, 2.0, (100, 50)), range_eps=cfg.action_range_eps)
+    rng = np.random.default_rng(2)
+    state = np.zeros(44, np.float32)
+    state[3:6], state[9:12] = [0.1, 0.2, 0.3], [0.3, -0.2, 0.1]
+    traced, plain = ChunkRunner(model, seed=4), ChunkRunner(model, seed=4, traced=False)
+    assert traced.denoiser is not None and plain.denoiser is None
+    for _ in range(cfg.n_action_steps + 2):  # two inferences each
+        cloud = rng.uniform(-1, 1, (cfg.num_points + 20, 3))
+        np.testing.assert_allclose(traced.act(cloud, state), plain.act(cloud, state), rtol=1e-4, atol=1e-4)
+    assert len(traced.inference_s) == len(plain.inference_s) == 2
 
 
 def test_policy_predicts_a_chunk_within_the_actions_range() -> None:

@@ -10,6 +10,8 @@ inference denoises Gaussian noise in ``inference_steps`` DDIM steps and returns 
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import torch
 from torch import nn
 
@@ -54,12 +56,16 @@ class DiffusionPolicy(nn.Module):
         return torch.nn.functional.mse_loss(output, self.scheduler.target(clean, noise))
 
     @torch.no_grad()
-    def predict(self, points: torch.Tensor, state: torch.Tensor, *,
-                generator: torch.Generator | None = None) -> dict[str, torch.Tensor]:
+    def predict(self, points: torch.Tensor, state: torch.Tensor, *, generator: torch.Generator | None = None,
+                denoiser: Callable[[torch.Tensor, torch.Tensor, torch.Tensor], torch.Tensor] | None = None,
+                ) -> dict[str, torch.Tensor]:
         """``{"action": (B, Ta, A), "action_pred": (B, H, A)}`` for observations of To (or more) steps.
 
         A cloud of more than ``num_points`` points is randomly subsampled (the same points for each step).
+        ``denoiser`` stands in for ``self.unet`` (same arguments and result), e.g. a
+        :class:`~typetele.policy.unet.TracedDenoiser` of it.
         """
+        denoise = denoiser or self.unet
         cfg = self.config
         if points.shape[2] > cfg.num_points:
             keep = torch.randperm(points.shape[2], generator=generator, device="cpu")[: cfg.num_points]
@@ -69,7 +75,7 @@ class DiffusionPolicy(nn.Module):
                         device="cpu").to(cond.device, cond.dtype)
         for t in self.scheduler.timesteps(cfg.inference_steps):
             step = torch.full((x.shape[0],), t, device=x.device, dtype=torch.long)
-            x = self.scheduler.step(self.unet(x, step, cond), t, x, cfg.inference_steps)
+            x = self.scheduler.step(denoise(x, step, cond), t, x, cfg.inference_steps)
         action_pred = self.action_normalizer.unnormalize(x)
         start = cfg.n_obs_steps - 1
         return {"action": action_pred[:, start : start + cfg.n_action_steps], "action_pred": action_pred}

@@ -90,13 +90,18 @@ class ChunkRunner:
         model: a :class:`~typetele.policy.model.DiffusionPolicy` in eval mode.
         device: where the model is.
         seed: seeds the denoising noise and the point subsets.
+        traced: denoise through a TorchScript trace of the UNet (:class:`~typetele.policy.unet.TracedDenoiser`;
+            the same sums, less time a chunk); False calls the UNet as it is.
     """
 
-    def __init__(self, model: Any, *, device: str = "cpu", seed: int = 0) -> None:
+    def __init__(self, model: Any, *, device: str = "cpu", seed: int = 0, traced: bool = True) -> None:
         import torch
+
+        from typetele.policy.unet import TracedDenoiser
 
         self.model, self.device = model, device
         self.config = model.config
+        self.denoiser = TracedDenoiser(model.unet) if traced else None
         self.generator = torch.Generator().manual_seed(seed)
         self._obs: deque[tuple[F32Array, F32Array]] = deque(maxlen=self.config.n_obs_steps)
         self._chunk: deque[F32Array] = deque()
@@ -125,7 +130,7 @@ class ChunkRunner:
             start = time.perf_counter()
             points = torch.from_numpy(np.stack([o[0] for o in self._obs])[None]).to(self.device)
             states = torch.from_numpy(np.stack([o[1] for o in self._obs])[None]).to(self.device)
-            actions = self.model.predict(points, states, generator=self.generator)["action"][0]
+            actions = self.model.predict(points, states, generator=self.generator, denoiser=self.denoiser)["action"][0]
             self._chunk.extend(decode(actions.float().cpu().numpy(), self.config.rotation))
             self.inference_s.append(time.perf_counter() - start)
         return self._chunk.popleft()
