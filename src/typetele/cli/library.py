@@ -441,6 +441,64 @@ def _transfer_outcome(result) -> str:  # type: ignore[no-untyped-def]
     return f"written, {len(fit.problems_before)} -> {len(fit.problems)} test problems ({fit.candidate})"
 
 
+@app.command("refine")
+@wrap_errors
+def refine(
+    type_ids: list[str] = typer.Argument(..., help="Type ids to refine."),
+    hand: list[str] = typer.Option(
+        ..., "--hand", callback=lambda v: [known_hand(h) for h in v], help="Hand model (repeatable)."
+    ),
+    role: str | None = typer.Option(None, "--role", help="Only this role (default: every role with postures)."),
+    iterations: int = typer.Option(80, "--iterations", callback=number_in(1, 2000), help="Postures to judge."),
+    seed: int = typer.Option(0, "--seed", callback=number_in(0, 2**31 - 1), help="Search seed."),
+    finger: list[str] = typer.Option(None, "--finger", help="Finger to search (repeatable; default: those that hold)."),
+    proof: str | None = typer.Option(
+        None, "--proof", help="A task whose scripted solution must still succeed (e.g. spray for trigger_grasp)."
+    ),
+    proof_seeds: str = typer.Option("0", "--proof-seeds", help="Comma-separated seeds of the --proof task."),
+    directory: Path | None = typer.Option(
+        None, "--dir", callback=folder_path, help="Folder of type files to rewrite (default: the built-in library)."
+    ),
+    json_output: bool = typer.Option(False, "--json", help="Print one JSON report instead of lines."),
+) -> None:
+    """Refine stored contract postures in joint space until the type's own tests pass (for maintainers).
+
+    A seeded local search over the joints of the fingers that hold (not one on a trigger or a pump
+    head): a step is kept when fewer of the tests `library test` runs fail, or as many and the objects
+    move less under gravity and settle nearer where the design put them. The improved contract is written
+    into the type file; a role already passing is left as it is. Exit code 1 if a role still fails.
+    """
+    from typetele.errors import TypeteleError
+    from typetele.library.authoring import refine_postures
+    from typetele.library.library import BUILTIN_DIR
+
+    try:
+        seeds = tuple(int(s) for s in proof_seeds.split(","))
+    except ValueError:
+        raise TypeteleError(f"--proof-seeds must be comma-separated integers, got {proof_seeds!r}") from None
+    if proof is not None:
+        from typetele.sim.tasks import make_task
+
+        make_task(proof)  # unknown task -> clear error before any search
+    rows = []
+    for type_id in type_ids:
+        rows += refine_postures(
+            type_id, list(hand), role=role, directory=directory or BUILTIN_DIR, iterations=iterations, seed=seed,
+            fingers=finger or None, proof=proof, proof_seeds=seeds,
+            log=lambda line: err_console.print(line, highlight=False, soft_wrap=True),
+        )
+    failing = [r for r in rows if r["problems"]]
+    if json_output:
+        print_json({"roles": rows, "failing": len(failing)})
+    else:
+        for r in rows:
+            console.print(f"{r['type']}/{r['role']} on {r['hand']}: {len(r['problems_before'])} -> "
+                          f"{len(r['problems'])} problems{' (written)' if r['written'] else ''}"
+                          + (f": {r['problems'][0]}" if r["problems"] else ""), highlight=False, soft_wrap=True)
+    if failing:
+        raise typer.Exit(code=1)
+
+
 @app.command("transfer")
 @wrap_errors
 def transfer(

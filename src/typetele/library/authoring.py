@@ -79,3 +79,96 @@ def redesign(type_id: str, *, directory: Path = BUILTIN_DIR, log: Callable[[str]
         log(f"{type_id}: pair placed (palms {', '.join(sorted(pair.palms))}, {len(pair.bodies)} shared bodies)")
     path.write_text(json.dumps(data, indent=2) + "\n", encoding="utf-8")
     return path
+
+
+def task_proof(task: str, type_id: str, hand_name: str, stretch, contract, which: str,  # type: ignore[no-untyped-def]
+               seeds: tuple[int, ...]) -> Callable[[Any], bool]:
+    """A check for :func:`~typetele.library.refine.refine_contract`: the scripted solution of ``task``
+    succeeds on every seed in ``seeds`` with ``type_id``'s ``which`` posture ("stretch" or "contract",
+    rad) on ``hand_name`` replaced by the one checked (the other as given)."""
+    from typetele.sim.scripted import ScriptedRunner
+    from typetele.sim.tasks import make_task
+
+    family, side = hand_name.rsplit("_", 1)
+    runner = ScriptedRunner(make_task(task), hand=family)
+
+    def passes(q) -> bool:  # type: ignore[no-untyped-def]
+        pair = {"stretch": stretch, "contract": contract, which: q}
+        runner.postures.override(type_id, side, pair["stretch"], pair["contract"])  # type: ignore[arg-type]
+        return all(runner.run(seed).success for seed in seeds)
+
+    return passes
+
+
+def refine_postures(
+    type_id: str,
+    hands: list[str],
+    *,
+    role: str | None = None,
+    directory: Path = BUILTIN_DIR,
+    iterations: int = 80,
+    seed: int = 0,
+    fingers: list[str] | None = None,
+    proof: str | None = None,
+    proof_seeds: tuple[int, ...] = (0,),
+    log: Callable[[str], None] = print,
+) -> list[dict[str, Any]]:
+    """Refine the stored contract postures of ``type_id`` on ``hands`` and write the improved ones into its file.
+
+    :func:`~typetele.library.refine.refine_contract` searches each role and hand that fails a test; a
+    posture kept on one hand of a family is tried first on the family's other hands (a mirror model
+    takes the same angles). With ``proof``, a posture passing every test must also let that task's
+    scripted solution succeed on ``proof_seeds``. Returns one row per role and hand: problems before
+    and after, the score (mm) and whether it was written."""
+    from typetele.library.library import TypeLibrary, load_type_file
+    from typetele.library.refine import judge, refine_contract, searched_posture
+    from typetele.library.transfer import as_stored
+
+    path = directory / f"{type_id}.json"
+    if not path.is_file():
+        raise UnknownNameError("type file", str(path), sorted(p.stem for p in directory.glob("*.json")))
+    kind = load_type_file(path)
+    library = TypeLibrary([kind])
+    data = json.loads(path.read_text(encoding="utf-8"))
+    roles = [role] if role is not None else [r for r in kind.roles if any(h in kind.roles[r].postures for h in hands)]
+    rows: list[dict[str, Any]] = []
+    for role_name in roles:
+        if role_name not in kind.roles:
+            raise UnknownNameError(f"role of {type_id}", role_name, list(kind.roles))
+        kept: dict[str, Any] = {}  # family -> a contract kept on one of its hands
+        for hand_name in hands:
+            hand = load_hand(hand_name)
+            v = library.vectors(type_id, hand_name, role_name)
+            accept = None if proof is None else task_proof(
+                proof, type_id, hand_name, v.stretch, v.contract, searched_posture(kind), proof_seeds)
+            before = judge(kind, role_name, hand_name, v.stretch, v.contract)
+            pair, after = {"stretch": v.stretch, "contract": v.contract}, before
+            family = hand_name.rsplit("_", 1)[0]
+            if before.problems and family in kept:
+                tried = {k: as_stored(hand, q) for k, q in kept[family].items()}
+                seen = judge(kind, role_name, hand_name, tried["stretch"], tried["contract"])
+                if not seen.problems and (accept is None or accept(tried[searched_posture(kind)])):
+                    pair, after = tried, seen
+            if after.problems:
+                log(f"{type_id}/{role_name} on {hand_name}: {len(before.problems)} problems, refining")
+                result = refine_contract(kind, role_name, hand_name, v.stretch, v.contract, fingers=fingers,
+                                         iterations=iterations, seed=seed, accept=accept, log=log)
+                pair, after = {"stretch": result.stretch, "contract": result.contract}, result.after
+            written = len(after.problems) < len(before.problems)  # fewer failures, not just a better score
+            if written:
+                stored = data["roles"][role_name]["postures"][hand_name]
+                for key, q in pair.items():
+                    stored[key] = _rounded(hand.joint_names, q)
+            if not after.problems:
+                kept.setdefault(family, pair)
+            rows.append({"type": type_id, "role": role_name, "hand": hand_name, "written": written,
+                         "problems_before": list(before.problems), "problems": list(after.problems),
+                         "score_before_mm": round(before.score * 1000, 1), "score_mm": round(after.score * 1000, 1)})
+            log(f"{type_id}/{role_name} on {hand_name}: {len(before.problems)} -> {len(after.problems)} problems"
+                f"{' (written)' if written else ''}")
+    from typetele.library.schema import parse_type
+
+    if any(row["written"] for row in rows):
+        parse_type(data, str(path))  # the same validation as any type file
+        path.write_text(json.dumps(data, indent=2) + "\n", encoding="utf-8")
+    return rows

@@ -49,7 +49,12 @@ def characteristic_size(obj: RepresentativeObject) -> float:
 
 @dataclass
 class PostureReport:
-    """Findings for one role on one hand; ``problems`` is empty when all checks pass."""
+    """Findings for one role on one hand; ``problems`` is empty when all checks pass.
+
+    ``shortfall`` (m) sums how far the failed object checks miss: a meant finger's gap past touching,
+    a press past the allowed depth, a movable part's missing push, a stretch posture's overlap; it
+    ranks failing postures (:mod:`typetele.library.refine`).
+    """
 
     type_id: str
     role: str
@@ -57,6 +62,7 @@ class PostureReport:
     touching: dict[int, list[str]] = field(default_factory=dict)
     self_collisions: list[tuple[float, str, str, float]] = field(default_factory=list)
     problems: list[str] = field(default_factory=list)
+    shortfall: float = 0.0
 
     @property
     def ok(self) -> bool:
@@ -119,27 +125,28 @@ def check_postures(
                 f"object {k}: size {size * 100:.1f} cm is not {obj.size_class} ({low * 100:.0f}-{high * 100:.0f} cm)"
             )
         meant = list(obj.fingers) if obj.fingers else moving
-        touching = [
-            f
-            for f in meant
-            if scene.distance_to_objects(contract, scene.finger_bodies(f), objects=[k]) < TOUCH_DISTANCE
-        ]
+        gaps = {f: scene.distance_to_objects(contract, scene.finger_bodies(f), objects=[k]) for f in meant}
+        touching = [f for f in meant if gaps[f] < TOUCH_DISTANCE]
         report.touching[k] = touching
         missing = sorted(set(meant) - set(touching))
+        report.shortfall += sum(gaps[f] - TOUCH_DISTANCE for f in missing)
         if missing:
             report.problems.append(f"object {k} ({obj.shape}): contract posture does not reach it with {missing}")
         depth = scene.object_penetration(contract, objects=[k])
         if depth > MAX_SQUEEZE_DEPTH + obj.travel:
+            report.shortfall += depth - MAX_SQUEEZE_DEPTH - obj.travel
             report.problems.append(
                 f"object {k}: contract presses {depth * 1000:.1f} mm into it (max {MAX_SQUEEZE_DEPTH * 1000:.0f})"
             )
         if obj.travel and obj.shape != "loop" and depth < 0.5 * obj.travel:  # a loop rides on its finger
+            report.shortfall += 0.5 * obj.travel - depth
             report.problems.append(
                 f"object {k}: a movable part with {obj.travel * 1000:.0f} mm travel "
                 f"is pushed only {depth * 1000:.1f} mm"
             )
         open_depth = scene.object_penetration(stretch, objects=[k])
         if open_depth > 0.002:
+            report.shortfall += open_depth - 0.002
             report.problems.append(f"object {k}: the stretch posture already overlaps it by {open_depth * 1000:.1f} mm")
         # aperture: thumb tip to the nearest opposing fingertip among those meant for the object
         if "thumb" in meant and len(meant) > 1:

@@ -59,11 +59,14 @@ class FunctionResult:
         test: the test's name (``palm_press``...).
         measures: what was measured, SI units (m, N), by name.
         problems: what failed, in words; empty when the type did its job.
+        shortfall: how far the measures fall short of what the test needs, each as a fraction of its
+            threshold, summed (0 when met); ranks failing postures (:mod:`typetele.library.refine`).
     """
 
     test: str
     measures: dict[str, float | list[str]] = field(default_factory=dict)
     problems: list[str] = field(default_factory=list)
+    shortfall: float = 0.0
 
     @property
     def ok(self) -> bool:
@@ -448,6 +451,11 @@ def function_test(
     return result
 
 
+def _short(measured: float, needed: float) -> float:
+    """How far ``measured`` falls short of ``needed``, as a fraction of it (0 when met)."""
+    return max(0.0, needed - measured) / needed
+
+
 def _run_press(scene, fixture, axes, result) -> None:
     shares: list[float] = []
 
@@ -462,6 +470,7 @@ def _run_press(scene, fixture, axes, result) -> None:
     pressed = _joint_pos(scene, "surface_slide")
     share = float(np.mean(shares[-10:])) if shares else 0.0
     result.measures.update(pressed_m=pressed, palm_share=share, touching=sorted(_touching(scene, "surface")))
+    result.shortfall = _short(pressed, 0.012) + _short(share, 0.25)
     if pressed < 0.012:
         result.problems.append(f"the surface went in {pressed * 1000:.0f} mm (needs 12)")
     if share < 0.25:
@@ -483,6 +492,7 @@ def _run_poke(scene, fixture, hand_name, tested, result) -> None:
     result.measures.update(
         pressed_m=pressed, button_touched_by=sorted(seen_button), panel_touched_by=sorted(seen_panel)
     )
+    result.shortfall = _short(pressed, BUTTON_PRESSED) + len(seen_button - {"index"}) + len(seen_panel - {"index"})
     if pressed < BUTTON_PRESSED:
         result.problems.append(f"the button went in {pressed * 1000:.1f} mm (needs {BUTTON_PRESSED * 1000:.0f})")
     if seen_button - {"index"}:
@@ -500,6 +510,7 @@ def _run_hook(scene, fixture, result) -> None:
     scene.step(fixture.hold_s)
     opened = _joint_pos(scene, "drawer_slide")
     result.measures.update(opened_m=opened, touching=sorted(_touching(scene, "drawer")))
+    result.shortfall = _short(opened, 0.06)
     if opened < 0.06:
         result.problems.append(f"the drawer opened {opened * 1000:.0f} mm of the 80 pulled (needs 60)")
 
@@ -517,6 +528,7 @@ def _run_sweep(scene, fixture, axes, result) -> None:
     scene.step(fixture.hold_s)
     moved = float((_body_pos(scene, "block") - before) @ axes.normal)
     result.measures.update(swept_m=moved, lifted_m=lifted)
+    result.shortfall = _short(moved, 0.08) + max(0.0, lifted - 0.01) / 0.01
     if moved < 0.08:
         result.problems.append(f"the block slid {moved * 1000:.0f} mm of the 120 swept (needs 80)")
     if lifted > 0.01:
@@ -563,6 +575,7 @@ def _run_support(scene, fixture, axes, result) -> None:
         scene.step(0.02)
         watch()
     result.measures.update(moved_m=worst, touched_from_above_by=sorted(from_above))
+    result.shortfall = max(0.0, worst - 0.02) / 0.02 + len(from_above)
     if worst > 0.02:
         result.problems.append(f"the plate moved {worst * 1000:.0f} mm on the palm (max 20)")
     if from_above:

@@ -50,12 +50,17 @@ class HoldResult:
         displacement: direction -> largest displacement (m) of any of its bodies during that second.
         touching: body name -> "finger" labels in contact after closing (``hand:finger`` in a pair).
         problems: what failed, in words; empty when every direction held.
+        settle_shift: m, how far the closing moved the bodies' centres from where they were placed (largest).
+        settle_turn: rad, how far it turned them (largest): a part built round the design pose (a
+            trigger, a pump head) is off by as much.
     """
 
     name: str
     displacement: dict[str, float] = field(default_factory=dict)
     touching: dict[str, list[str]] = field(default_factory=dict)
     problems: list[str] = field(default_factory=list)
+    settle_shift: float = 0.0
+    settle_turn: float = 0.0
 
     @property
     def ok(self) -> bool:
@@ -72,6 +77,8 @@ class HoldResult:
             "displacement_mm": {k: round(v * 1000.0, 2) for k, v in self.displacement.items()},
             "touching": self.touching,
             "problems": self.problems,
+            "settle_shift_mm": round(self.settle_shift * 1000.0, 2),
+            "settle_turn_deg": round(float(np.degrees(self.settle_turn)), 2),
         }
 
 
@@ -119,7 +126,14 @@ def run_hold(
     if not scene.bodies:
         raise ValueError(f"hold test {name!r} has no bodies")
     result = HoldResult(name)
+    scene.reset(stretch)
+    placed = {n: (scene.body_position(n), scene.data.xquat[b].copy()) for n, b in scene.bodies.items()}
     close_on(scene, stretch, contract)
+    for body_name, body_id in scene.bodies.items():
+        position, quat = placed[body_name]
+        result.settle_shift = max(result.settle_shift, float(np.linalg.norm(scene.body_position(body_name) - position)))
+        dot = min(1.0, abs(float(np.dot(quat, scene.data.xquat[body_id]))))
+        result.settle_turn = max(result.settle_turn, 2.0 * float(np.arccos(dot)))
     for body_name, body_id in scene.bodies.items():
         result.touching[body_name] = sorted({_label(scene, i, f) for i, f in scene.touching(body_id)})
         if not result.touching[body_name]:

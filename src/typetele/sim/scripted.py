@@ -49,6 +49,10 @@ class PostureSource:
         self._cache: dict[tuple[str, Side], tuple[np.ndarray, np.ndarray]] = {}
         self._fingers: dict[Side, dict[str, tuple[int, ...]]] = {}
 
+    def override(self, type_id: str, side: Side, stretch: np.ndarray, contract: np.ndarray) -> None:
+        """Use these postures (rad, the hand's joint order) for ``type_id`` on ``side`` instead of the library's."""
+        self._cache[(type_id, side)] = (np.asarray(stretch, dtype=float), np.asarray(contract, dtype=float))
+
     def posture(self, goal: HandGoal, side: Side) -> np.ndarray:
         """(n_joints,) rad: ``stretch + r * (contract - stretch)``, ``r`` the goal's closure of each finger."""
         key = (goal.type_id, side)

@@ -1,0 +1,153 @@
+"""The joint-space refinement: it keeps only postures the type's own tests rank better, honours couplings,
+and `typetele library refine` writes a type file only when fewer tests fail.
+
+Real MuJoCo physics throughout (the hold and function tests); the search runs a few iterations here,
+the built-in postures were refined with the command's defaults.
+"""
+
+from __future__ import annotations
+
+import json
+import shutil
+
+import numpy as np
+import pytest
+from typer.testing import CliRunner
+
+from typetele.cli.main import app
+from typetele.library import TypeLibrary
+from typetele.library.checks import TOUCH_DISTANCE, check_role
+from typetele.library.function_test import function_test
+from typetele.library.hold_test import hold_test
+from typetele.library.library import BUILTIN_DIR
+from typetele.library.refine import holding_fingers, judge, pressing_fingers, refine_contract, searched_posture
+from typetele.library.transfer import joint_coupling
+from typetele.robots.hands import load_hand
+
+LIBRARY = TypeLibrary.load([])
+#: the trigger grasp's LEAP contract before it was refined: the spray bottle falls out along -x and -z
+UNREFINED_TRIGGER = {
+    "mf_mcp": 0.3759, "mf_rot": 0.0, "mf_pip": 0.2913, "mf_dip": 1.3,
+    "rf_mcp": 0.3759, "rf_rot": 0.0, "rf_pip": 0.2913, "rf_dip": 1.3,
+    "th_cmc": 1.9245, "th_axl": -0.0565, "th_mcp": 1.6184, "th_ipl": -0.2888,
+}
+
+
+def _unrefined_trigger(hand_name: str) -> np.ndarray:
+    hand = load_hand(hand_name)
+    q = LIBRARY.vectors("trigger_grasp", hand_name).contract.copy()
+    for name, value in UNREFINED_TRIGGER.items():
+        q[hand.joint_names.index(name)] = value
+    return q
+
+
+def test_the_fingers_searched_are_those_that_hold_not_the_one_on_the_trigger() -> None:
+    kind = LIBRARY.get("trigger_grasp")
+    assert sorted(holding_fingers(kind, "hand", "leap_right")) == ["middle", "ring", "thumb"]
+    # a type whose objects name no fingers searches every finger that is not fixed
+    sphere = LIBRARY.get("power_sphere_grasp")
+    assert sorted(holding_fingers(sphere, "hand", "allegro_right")) == sorted(load_hand("allegro_right").fingers)
+
+
+def test_the_finger_on_a_movable_part_is_told_apart() -> None:
+    assert pressing_fingers(LIBRARY.get("trigger_grasp"), "hand", "shadow_right") == ["index"]
+    assert pressing_fingers(LIBRARY.get("power_sphere_grasp"), "hand", "shadow_right") == []
+
+
+def test_the_static_checks_say_how_far_a_finger_falls_short() -> None:
+    kind = LIBRARY.get("tip_pinch")
+    v = LIBRARY.vectors("tip_pinch", "leap_right")
+    assert check_role(kind, "hand", "leap_right", v.stretch, v.contract).shortfall == 0.0
+    half = v.stretch + 0.5 * (v.contract - v.stretch)  # half closed: the tips stop short of the bead
+    report = check_role(kind, "hand", "leap_right", v.stretch, half)
+    assert any("does not reach" in p for p in report.problems)
+    assert report.shortfall > TOUCH_DISTANCE
+
+
+def test_the_searched_posture_is_the_one_the_function_test_uses() -> None:
+    assert searched_posture(LIBRARY.get("flat_palm_press")) == "stretch"
+    assert searched_posture(LIBRARY.get("hook_pull")) == "contract"
+    assert searched_posture(LIBRARY.get("trigger_grasp")) == "contract"
+
+
+def test_judge_ranks_the_unrefined_trigger_below_the_refined_one() -> None:
+    kind = LIBRARY.get("trigger_grasp")
+    v = LIBRARY.vectors("trigger_grasp", "leap_right")
+    old = judge(kind, "hand", "leap_right", v.stretch, _unrefined_trigger("leap_right"))
+    new = judge(kind, "hand", "leap_right", v.stretch, v.contract)
+    assert any("gravity -x" in p for p in old.problems) and any("gravity -z" in p for p in old.problems)
+    assert new.problems == ()
+    assert new.key < old.key
+
+
+def test_the_hold_test_reports_how_far_the_closing_moves_the_object() -> None:
+    kind = LIBRARY.get("trigger_grasp")
+    v = LIBRARY.vectors("trigger_grasp", "leap_right")
+    result = hold_test("leap_right", v.stretch, v.contract, kind.roles["hand"].holds[0])
+    assert 0.0 < result.settle_shift < 0.01  # the bottle is pushed a few mm into the wrap
+    assert 0.0 <= result.settle_turn < np.radians(5.0)
+    assert result.as_dict()["settle_shift_mm"] == pytest.approx(result.settle_shift * 1000, abs=0.01)
+
+
+def test_a_function_test_says_how_far_it_falls_short() -> None:
+    kind = LIBRARY.get("hook_pull")
+    v = LIBRARY.vectors("hook_pull", "leap_right")
+    done = function_test(kind, "leap_right", v.stretch, v.contract)
+    flat = LIBRARY.vectors("flat_palm_press", "leap_right").stretch
+    missed = function_test(kind, "leap_right", flat, flat, fixture_from=v.contract)  # a flat hand pulls nothing
+    assert done.ok and done.shortfall == 0.0
+    opened = float(missed.measures["opened_m"])
+    assert not missed.ok and missed.shortfall == pytest.approx((0.06 - opened) / 0.06)
+
+
+def test_refining_keeps_the_couplings_the_limits_and_never_a_worse_posture() -> None:
+    kind = LIBRARY.get("pump_press_grasp")
+    hand = load_hand("inspire_right")
+    v = LIBRARY.vectors("pump_press_grasp", "inspire_right")
+    result = refine_contract(kind, "hand", "inspire_right", v.stretch, v.contract, iterations=4, seed=3)
+    assert result.iterations == 4
+    assert result.after.key <= result.before.key
+    assert not result.after.self_collides
+    coupling = joint_coupling(hand)
+    assert np.allclose(coupling.joints(coupling.free_part(result.contract)), result.contract, atol=2e-4)
+    assert np.all(result.contract >= hand.joint_limits[:, 0]) and np.all(result.contract <= hand.joint_limits[:, 1])
+    np.testing.assert_array_equal(result.stretch, np.clip(np.round(v.stretch, 4), *hand.joint_limits.T))
+
+
+def test_a_finger_the_hand_lacks_is_refused() -> None:
+    kind = LIBRARY.get("trigger_grasp")
+    v = LIBRARY.vectors("trigger_grasp", "allegro_right")
+    with pytest.raises(ValueError, match="little"):
+        refine_contract(kind, "hand", "allegro_right", v.stretch, v.contract, fingers=["little"], iterations=1)
+
+
+def test_the_refine_command_repairs_the_unrefined_trigger_and_leaves_a_passing_type_alone(tmp_path) -> None:
+    folder = tmp_path / "types"
+    shutil.copytree(BUILTIN_DIR, folder)
+    path = folder / "trigger_grasp.json"
+    data = json.loads(path.read_text())
+    for hand in ("leap_right", "leap_left"):
+        data["roles"]["hand"]["postures"][hand]["contract"].update(UNREFINED_TRIGGER)
+    path.write_text(json.dumps(data))
+    untouched = (folder / "hook_pull.json").read_text()
+    runner = CliRunner()
+    result = runner.invoke(app, ["library", "refine", "trigger_grasp", "hook_pull", "--hand", "leap_right",
+                                 "--hand", "leap_left", "--iterations", "40", "--dir", str(folder), "--json"])
+    report = json.loads(result.stdout.strip().splitlines()[-1])
+    rows = {(r["type"], r["hand"]): r for r in report["roles"]}
+    assert rows[("trigger_grasp", "leap_right")]["problems_before"]
+    assert rows[("trigger_grasp", "leap_right")]["problems"] == [], rows
+    # the left hand, a mirror model, takes the right hand's refined angles
+    assert rows[("trigger_grasp", "leap_left")]["problems"] == []
+    assert result.exit_code == 0, result.output
+    written = json.loads(path.read_text())["roles"]["hand"]["postures"]
+    assert written["leap_right"]["contract"] == written["leap_left"]["contract"] != UNREFINED_TRIGGER
+    assert not rows[("hook_pull", "leap_right")]["written"]
+    assert json.loads((folder / "hook_pull.json").read_text()) == json.loads(untouched)
+
+
+def test_the_refine_command_refuses_an_unknown_proof_task(tmp_path) -> None:
+    result = CliRunner().invoke(app, ["library", "refine", "trigger_grasp", "--hand", "leap_right",
+                                      "--proof", "no_such_task", "--dir", str(tmp_path)])
+    assert result.exit_code != 0
+    assert "no_such_task" in result.output
