@@ -14,9 +14,12 @@ posture, by bisection, until it presses no deeper than that (a thicker finger, p
 one was, sinks deeper into the object).
 A type whose function test meets the palm's front (press, support, sweep) also tries its tested
 posture flattened (:func:`typetele.library.flat_hand.flattened`): each finger turned back
-behind the palm's front. Every candidate is judged by the same tests ``typetele library test`` runs (static checks, hold
-tests, function test); the first with no problem is kept, else the one with the fewest, the
-geometric posture winning ties. A candidate that self-collides is never kept.
+behind the palm's front. Every candidate is judged by the same tests ``typetele library test``
+runs (static checks, hold tests, function test); the first with no problem is kept, else the one
+with the fewest, the geometric posture winning ties. A candidate that self-collides is never kept.
+A meant finger still short of its object is also closed alone, its tip aimed at the object, the
+others kept (``completed``); a posture still failing is last refined in joint space
+(:func:`typetele.library.refine.refine_contract`).
 """
 
 from __future__ import annotations
@@ -162,6 +165,27 @@ def _eased(transfer, scene, placed, stretch: FloatArray, q: FloatArray) -> Float
     return as_stored(hand, coupling.joints(coupling.free_part(hand.clip(out))))
 
 
+def _short_fingers(transfer, scene, placed, role, stretch: FloatArray, contract: FloatArray) -> list[str]:  # type: ignore[no-untyped-def]
+    """Meant fingers that end short of their object in ``contract`` (farther than the touch distance)."""
+    from typetele.library.checks import TOUCH_DISTANCE
+
+    out: list[str] = []
+    for k, obj in enumerate(placed):
+        for finger in _meant_fingers(transfer, [obj], role, stretch, contract):
+            gap = scene.distance_to_objects(contract, scene.finger_bodies(finger), objects=[k])
+            if gap >= TOUCH_DISTANCE and finger not in out:
+                out.append(finger)
+    return out
+
+
+def _completed(transfer, scene, placed, short: list[str], stretch: FloatArray, contract: FloatArray,  # type: ignore[no-untyped-def]
+               squeeze: float) -> FloatArray:
+    """The geometric contract with only the ``short`` fingers closed anew, from stretch towards their tips
+    aimed at their objects, to first touch and ``squeeze`` rad on; every other finger as it was."""
+    closure = _aimed_closure(transfer, placed, short, stretch, contract)
+    return _closed(transfer, scene, placed, short, stretch, contract, closure, squeeze)
+
+
 def _candidates(transfer, kind: ManipulationType, role: str, stretch: FloatArray,  # type: ignore[no-untyped-def]
                 contract: FloatArray) -> Iterator[tuple[str, FloatArray]]:
     """The closed candidates, each followed by its eased form where it presses too deep; the geometric
@@ -188,6 +212,11 @@ def _candidates(transfer, kind: ManipulationType, role: str, stretch: FloatArray
             eased = _eased(transfer, scene, placed, stretch, q)
             if eased is not None:
                 yield f"{name} +{squeeze:.2f} rad eased", eased
+    short = _short_fingers(transfer, scene, placed, chosen, stretch, contract)
+    if short:
+        for squeeze in FIT_SQUEEZES:
+            yield f"completed {'+'.join(short)} +{squeeze:.2f} rad", _completed(
+                transfer, scene, placed, short, stretch, contract, squeeze)
 
 
 def _stretches(transfer, stretch: FloatArray, problems: list[str]) -> list[tuple[str, FloatArray]]:  # type: ignore[no-untyped-def]
@@ -241,4 +270,17 @@ def fit_contract(kind: ManipulationType, role: str, transfer, stretch: FloatArra
         best.q, best.stretch, best.candidate, best.problems = flat_contract, flat_stretch, name, problems
         if not problems:
             return best
+    return _refined(kind, role, hand_name, best)
+
+
+def _refined(kind: ManipulationType, role: str, hand_name: str, best: FitResult) -> FitResult:
+    """``best`` searched further in joint space (:func:`~typetele.library.refine.refine_contract`) when
+    it still fails a test; the refined posture is kept only when it has fewer problems."""
+    from typetele.library.refine import refine_contract
+
+    refined = refine_contract(kind, role, hand_name, best.stretch, best.q)
+    best.tried += refined.iterations
+    if len(refined.after.problems) < len(best.problems):
+        best.q, best.stretch, best.problems = refined.contract, refined.stretch, list(refined.after.problems)
+        best.candidate = f"{best.candidate}, refined"
     return best
