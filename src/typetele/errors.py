@@ -31,6 +31,10 @@ class UnknownNameError(TypeteleError, KeyError):
     def __str__(self) -> str:  # KeyError would repr() the message otherwise
         return str(self.args[0])
 
+    def __reduce__(self):  # type: ignore[no-untyped-def]
+        """Picklable with its three fields (a worker process's error reaches the parent whole)."""
+        return (type(self), (self.kind, self.name, self.valid))
+
 
 class LibraryError(TypeteleError):
     """A type file or the type library is invalid."""
@@ -38,6 +42,10 @@ class LibraryError(TypeteleError):
     def __init__(self, source: str, field: str, problem: str) -> None:
         super().__init__(f"{source}: field {field!r}: {problem}")
         self.source, self.field, self.problem = source, field, problem
+
+    def __reduce__(self):  # type: ignore[no-untyped-def]
+        """Picklable with its three fields (a worker process's error reaches the parent whole)."""
+        return (type(self), (self.source, self.field, self.problem))
 
 
 class KinematicsError(TypeteleError):

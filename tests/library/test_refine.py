@@ -151,3 +151,37 @@ def test_the_refine_command_refuses_an_unknown_proof_task(tmp_path) -> None:
                                       "--proof", "no_such_task", "--dir", str(tmp_path)])
     assert result.exit_code != 0
     assert "no_such_task" in result.output
+
+
+def test_a_written_joint_at_its_limit_stays_inside_it(tmp_path) -> None:
+    """A posture refined onto a joint limit is written as the limit itself (rounding -0.349066 to -0.3491 put
+    four Shadow files outside their limits)."""
+    from typetele.library.library import validate_type_files
+    from typetele.library.transfer import stored_joints
+
+    hand = load_hand("shadow_right")
+    q = hand.joint_limits[:, 0].copy()  # every joint at its lower limit
+    stored = stored_joints(hand, q)
+    assert all(hand.joint_limits[i, 0] <= stored[name] <= hand.joint_limits[i, 1]
+               for i, name in enumerate(hand.joint_names))
+    folder = tmp_path / "types"
+    shutil.copytree(BUILTIN_DIR, folder)
+    path = folder / "hook_grasp.json"
+    data = json.loads(path.read_text())
+    data["roles"]["hand"]["postures"]["shadow_right"]["contract"] = stored
+    path.write_text(json.dumps(data))
+    report = validate_type_files([path])
+    assert not report.problems, report.problems
+
+
+def test_a_library_error_crosses_a_process_boundary_whole() -> None:
+    """`library test --jobs` runs on worker processes: a bad type file's error must reach the parent
+    as itself (it could not be unpickled, and the pool hung)."""
+    import pickle
+
+    from typetele.errors import LibraryError, UnknownNameError
+
+    error = pickle.loads(pickle.dumps(LibraryError("a.json", "roles.hand", "bad")))
+    assert (error.source, error.field, error.problem) == ("a.json", "roles.hand", "bad")
+    unknown = pickle.loads(pickle.dumps(UnknownNameError("hand", "alegro", ["allegro_right"])))
+    assert "allegro_right" in str(unknown) and unknown.name == "alegro"

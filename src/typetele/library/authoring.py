@@ -12,14 +12,11 @@ from typetele.library.checks import check_postures
 from typetele.library.design import design_pair, search_design
 from typetele.library.hold_test import hold_test
 from typetele.library.library import BUILTIN_DIR
+from typetele.library.transfer import stored_joints
 from typetele.robots.hands import load_hand
 
 DESIGN_HAND = "leap_right"
 MIRROR_HANDS = ("leap_left",)  # mirror models: the same joint angles give the mirrored posture
-
-
-def _rounded(names: tuple[str, ...], values: Any) -> dict[str, float]:
-    return {name: round(float(v), 4) for name, v in zip(names, values, strict=True)}
 
 
 def redesign(type_id: str, *, directory: Path = BUILTIN_DIR, log: Callable[[str], None] = print) -> Path:
@@ -41,8 +38,8 @@ def redesign(type_id: str, *, directory: Path = BUILTIN_DIR, log: Callable[[str]
         result, attempt = search_design(DESIGN_HAND, recipe)
         designed[role_name] = result
         pair = {
-            "stretch": _rounded(hand.joint_names, result.stretch),
-            "contract": _rounded(hand.joint_names, result.contract),
+            "stretch": stored_joints(hand, result.stretch),
+            "contract": stored_joints(hand, result.contract),
         }
         postures = {DESIGN_HAND: pair}
         for mirror in MIRROR_HANDS:
@@ -54,8 +51,8 @@ def redesign(type_id: str, *, directory: Path = BUILTIN_DIR, log: Callable[[str]
             if problems:
                 raise RuntimeError(f"{type_id}/{role_name} fails on {mirror}: {problems}")
             postures[mirror] = {
-                "stretch": _rounded(mirror_hand.joint_names, result.stretch),
-                "contract": _rounded(mirror_hand.joint_names, result.contract),
+                "stretch": stored_joints(mirror_hand, result.stretch),
+                "contract": stored_joints(mirror_hand, result.contract),
             }
         role = data.setdefault("roles", {}).setdefault(role_name, {})
         role["finger_roles"] = dict(recipe.finger_roles)
@@ -158,7 +155,7 @@ def refine_postures(
             if written:
                 stored = data["roles"][role_name]["postures"][hand_name]
                 for key, q in pair.items():
-                    stored[key] = _rounded(hand.joint_names, q)
+                    stored[key] = stored_joints(hand, q)
             if not after.problems:
                 kept.setdefault(family, pair)
             rows.append({"type": type_id, "role": role_name, "hand": hand_name, "written": written,

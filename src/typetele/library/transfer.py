@@ -372,8 +372,8 @@ def as_stored(hand: HandModel, q: FloatArray) -> FloatArray:
     return np.clip(np.round(np.asarray(q, dtype=np.float64), 4), hand.joint_limits[:, 0], hand.joint_limits[:, 1])
 
 
-def _rounded(hand: HandModel, q: FloatArray) -> dict[str, float]:
-    """``{joint: rad}`` of :func:`as_stored`."""
+def stored_joints(hand: HandModel, q: FloatArray) -> dict[str, float]:
+    """``{joint: rad}`` of :func:`as_stored`, as a type file holds a posture (a joint at its limit keeps it exactly)."""
     return dict(zip(hand.joint_names, as_stored(hand, q).tolist(), strict=True))
 
 
@@ -545,7 +545,7 @@ def write_postures(data: dict, results: Sequence[RoleTransfer], hand: HandModel)
     for result in results:
         role = data["roles"][result.role]
         role.setdefault("postures", {})[hand.name] = {
-            "stretch": _rounded(hand, result.stretch.q),
-            "contract": _rounded(hand, result.contract.q),
+            "stretch": stored_joints(hand, result.stretch.q),
+            "contract": stored_joints(hand, result.contract.q),
         }
     return data
