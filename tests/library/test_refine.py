@@ -25,18 +25,25 @@ from typetele.library.transfer import joint_coupling
 from typetele.robots.hands import load_hand
 
 LIBRARY = TypeLibrary.load([])
-#: the trigger grasp's LEAP contract before it was refined: the spray bottle falls out along -x and -z
-UNREFINED_TRIGGER = {
+#: the trigger grasp's stored LEAP contract fails its hold test: the spray bottle falls out along -x and -z
+STORED_TRIGGER = {
     "mf_mcp": 0.3759, "mf_rot": 0.0, "mf_pip": 0.2913, "mf_dip": 1.3,
     "rf_mcp": 0.3759, "rf_rot": 0.0, "rf_pip": 0.2913, "rf_dip": 1.3,
     "th_cmc": 1.9245, "th_axl": -0.0565, "th_mcp": 1.6184, "th_ipl": -0.2888,
 }
+#: one the refinement found from it (middle, ring and thumb): it holds the bottle in all six directions (not
+#: shipped: the spray task's operators spray less often with it, see README)
+REFINED_TRIGGER = {
+    "mf_mcp": 0.2955, "mf_rot": -0.0008, "mf_pip": 0.2739, "mf_dip": 1.1112,
+    "rf_mcp": 0.4063, "rf_rot": 0.0601, "rf_pip": 0.2513, "rf_dip": 1.5239,
+    "th_cmc": 1.8867, "th_axl": 0.0193, "th_mcp": 1.5301, "th_ipl": -0.2595,
+}
 
 
-def _unrefined_trigger(hand_name: str) -> np.ndarray:
+def _trigger(hand_name: str, joints: dict[str, float]) -> np.ndarray:
     hand = load_hand(hand_name)
     q = LIBRARY.vectors("trigger_grasp", hand_name).contract.copy()
-    for name, value in UNREFINED_TRIGGER.items():
+    for name, value in joints.items():
         q[hand.joint_names.index(name)] = value
     return q
 
@@ -70,11 +77,12 @@ def test_the_searched_posture_is_the_one_the_function_test_uses() -> None:
     assert searched_posture(LIBRARY.get("trigger_grasp")) == "contract"
 
 
-def test_judge_ranks_the_unrefined_trigger_below_the_refined_one() -> None:
+def test_judge_ranks_the_stored_trigger_below_the_refined_one() -> None:
     kind = LIBRARY.get("trigger_grasp")
     v = LIBRARY.vectors("trigger_grasp", "leap_right")
-    old = judge(kind, "hand", "leap_right", v.stretch, _unrefined_trigger("leap_right"))
-    new = judge(kind, "hand", "leap_right", v.stretch, v.contract)
+    np.testing.assert_allclose(v.contract, _trigger("leap_right", STORED_TRIGGER))
+    old = judge(kind, "hand", "leap_right", v.stretch, v.contract)
+    new = judge(kind, "hand", "leap_right", v.stretch, _trigger("leap_right", REFINED_TRIGGER))
     assert any("gravity -x" in p for p in old.problems) and any("gravity -z" in p for p in old.problems)
     assert new.problems == ()
     assert new.key < old.key
@@ -83,7 +91,8 @@ def test_judge_ranks_the_unrefined_trigger_below_the_refined_one() -> None:
 def test_the_hold_test_reports_how_far_the_closing_moves_the_object() -> None:
     kind = LIBRARY.get("trigger_grasp")
     v = LIBRARY.vectors("trigger_grasp", "leap_right")
-    result = hold_test("leap_right", v.stretch, v.contract, kind.roles["hand"].holds[0])
+    refined = _trigger("leap_right", REFINED_TRIGGER)
+    result = hold_test("leap_right", v.stretch, refined, kind.roles["hand"].holds[0])
     assert 0.0 < result.settle_shift < 0.01  # the bottle is pushed a few mm into the wrap
     assert 0.0 <= result.settle_turn < np.radians(5.0)
     assert result.as_dict()["settle_shift_mm"] == pytest.approx(result.settle_shift * 1000, abs=0.01)
@@ -121,14 +130,10 @@ def test_a_finger_the_hand_lacks_is_refused() -> None:
         refine_contract(kind, "hand", "allegro_right", v.stretch, v.contract, fingers=["little"], iterations=1)
 
 
-def test_the_refine_command_repairs_the_unrefined_trigger_and_leaves_a_passing_type_alone(tmp_path) -> None:
+def test_the_refine_command_repairs_the_trigger_grasp_and_leaves_a_passing_type_alone(tmp_path) -> None:
     folder = tmp_path / "types"
     shutil.copytree(BUILTIN_DIR, folder)
     path = folder / "trigger_grasp.json"
-    data = json.loads(path.read_text())
-    for hand in ("leap_right", "leap_left"):
-        data["roles"]["hand"]["postures"][hand]["contract"].update(UNREFINED_TRIGGER)
-    path.write_text(json.dumps(data))
     untouched = (folder / "hook_pull.json").read_text()
     runner = CliRunner()
     result = runner.invoke(app, ["library", "refine", "trigger_grasp", "hook_pull", "--hand", "leap_right",
@@ -141,7 +146,9 @@ def test_the_refine_command_repairs_the_unrefined_trigger_and_leaves_a_passing_t
     assert rows[("trigger_grasp", "leap_left")]["problems"] == []
     assert result.exit_code == 0, result.output
     written = json.loads(path.read_text())["roles"]["hand"]["postures"]
-    assert written["leap_right"]["contract"] == written["leap_left"]["contract"] != UNREFINED_TRIGGER
+    assert written["leap_right"]["contract"] == written["leap_left"]["contract"]
+    assert {k: written["leap_right"]["contract"][k] for k in STORED_TRIGGER} != STORED_TRIGGER
+    assert written["leap_right"]["contract"]["if_mcp"] == LIBRARY.vectors("trigger_grasp", "leap_right").contract[0]
     assert not rows[("hook_pull", "leap_right")]["written"]
     assert json.loads((folder / "hook_pull.json").read_text()) == json.loads(untouched)
 
@@ -185,3 +192,25 @@ def test_a_library_error_crosses_a_process_boundary_whole() -> None:
     assert (error.source, error.field, error.problem) == ("a.json", "roles.hand", "bad")
     unknown = pickle.loads(pickle.dumps(UnknownNameError("hand", "alegro", ["allegro_right"])))
     assert "allegro_right" in str(unknown) and unknown.name == "alegro"
+
+
+def test_a_trial_proof_runs_the_teleoperation_with_the_posture_it_is_given() -> None:
+    """The posture checked reaches the session: an open hand cannot pick the ball up where the stored
+    grasp does, through the scripted operator's trial on the same seed."""
+    from typetele.library.authoring import trial_proof
+
+    v = LIBRARY.vectors("power_sphere_grasp", "leap_right")
+    proof = trial_proof("pick_place", LIBRARY.get("power_sphere_grasp"), "leap_right", v.stretch, v.contract,
+                        "contract", (0,), "scripted")
+    assert proof(v.contract)
+    assert not proof(v.stretch)
+
+
+def test_a_trial_proof_refuses_a_hand_the_trials_do_not_run() -> None:
+    from typetele.errors import TypeteleError
+    from typetele.library.authoring import trial_proof
+
+    v = LIBRARY.vectors("power_sphere_grasp", "allegro_right")
+    with pytest.raises(TypeteleError, match="LEAP"):
+        trial_proof("pick_place", LIBRARY.get("power_sphere_grasp"), "allegro_right", v.stretch, v.contract,
+                    "contract", (0,), "scripted")

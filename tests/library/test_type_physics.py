@@ -23,11 +23,9 @@ from typetele.library.hold_test import DIRECTIONS, MAX_DISPLACEMENT, hold_test, 
 LIBRARY = TypeLibrary.load([])
 GRASPS = [t.id for t in LIBRARY if t.category in ("general_grasp", "robot_exclusive_grasp")]
 #: (type, role, hand): a general grasp with two objects (bead, ball), a robot-exclusive one on the
-#: mirror hand (a hinged pair), a load-bearing wrap, the trigger grasp (its contract refined in joint space),
-#: and grasps on other hands than LEAP
+#: mirror hand (a hinged pair), a load-bearing wrap, and grasps on other hands than LEAP
 HOLD_CASES = [
     ("tip_pinch", "hand", "leap_right"),
-    ("trigger_grasp", "hand", "leap_left"),
     ("scissors_grasp", "hand", "leap_left"),
     ("three_finger_load_bearing_wrap", "hand", "leap_right"),
     ("power_sphere_grasp", "hand", "allegro_right"),

@@ -456,6 +456,11 @@ def refine(
         None, "--proof", help="A task whose scripted solution must still succeed (e.g. spray for trigger_grasp)."
     ),
     proof_seeds: str = typer.Option("0", "--proof-seeds", help="Comma-separated seeds of the --proof task."),
+    proof_operator: str | None = typer.Option(
+        None, "--proof-operator", callback=lambda v: v if v is None else one_of("scripted", "practised")(v),
+        help="Prove through teleoperation trials of this operator (scripted or practised, LEAP hands): as many "
+        "must succeed as with the stored posture. Default: the task's scripted solution must succeed.",
+    ),
     directory: Path | None = typer.Option(
         None, "--dir", callback=folder_path, help="Folder of type files to rewrite (default: the built-in library)."
     ),
@@ -484,7 +489,7 @@ def refine(
     for type_id in type_ids:
         rows += refine_postures(
             type_id, list(hand), role=role, directory=directory or BUILTIN_DIR, iterations=iterations, seed=seed,
-            fingers=finger or None, proof=proof, proof_seeds=seeds,
+            fingers=finger or None, proof=proof, proof_seeds=seeds, proof_operator=proof_operator,
             log=lambda line: err_console.print(line, highlight=False, soft_wrap=True),
         )
     failing = [r for r in rows if r["problems"]]

@@ -7,7 +7,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-from typetele.errors import UnknownNameError
+from typetele.errors import TypeteleError, UnknownNameError
 from typetele.library.checks import check_postures
 from typetele.library.design import design_pair, search_design
 from typetele.library.hold_test import hold_test
@@ -97,6 +97,41 @@ def task_proof(task: str, type_id: str, hand_name: str, stretch, contract, which
     return passes
 
 
+def trial_proof(task: str, kind, hand_name: str, stretch, contract, which: str,  # type: ignore[no-untyped-def]
+                seeds: tuple[int, ...], operator: str) -> Callable[[Any], bool]:
+    """A check for :func:`~typetele.library.refine.refine_contract` through the whole teleoperation
+    pipeline: ``operator`` (``scripted`` or ``practised``) runs type-guided trials of ``task`` on
+    ``seeds`` (tuning seeds, not an evaluation split) with type ``kind`` in the library, and a posture
+    passes when at least as many succeed as with the postures given (``which`` replaced by the one
+    checked)."""
+    from typetele.experiment.runner import retrieve_plans
+    from typetele.experiment.trial import TrialContext, TrialSpec, run_trial
+    from typetele.library.schema import parse_type
+
+    if hand_name.rsplit("_", 1)[0] != "leap":
+        raise TypeteleError(f"teleoperation trials run LEAP hands, not {hand_name}")
+    context = TrialContext(retrieve_plans([task]))
+    library = context.library
+    data = kind.as_dict()
+
+    def successes(pair: dict[str, Any]) -> int:
+        changed = json.loads(json.dumps(data))
+        for role in changed["roles"].values():
+            for key in ("stretch", "contract"):
+                if hand_name in role.get("postures", {}):
+                    role["postures"][hand_name][key] = stored_joints(load_hand(hand_name), pair[key])
+        context.library = library.with_type(parse_type(changed, f"<{kind.id} on trial>"))
+        context._plans.clear()  # plans hold their types: rebuild them on the changed library
+        return sum(run_trial(context, TrialSpec(task, "type_guided", seed, operator))[0].success for seed in seeds)
+
+    given = successes({"stretch": stretch, "contract": contract})
+
+    def passes(q) -> bool:  # type: ignore[no-untyped-def]
+        return successes({"stretch": stretch, "contract": contract, which: q}) >= given
+
+    return passes
+
+
 def refine_postures(
     type_id: str,
     hands: list[str],
@@ -108,6 +143,7 @@ def refine_postures(
     fingers: list[str] | None = None,
     proof: str | None = None,
     proof_seeds: tuple[int, ...] = (0,),
+    proof_operator: str | None = None,
     log: Callable[[str], None] = print,
 ) -> list[dict[str, Any]]:
     """Refine the stored contract postures of ``type_id`` on ``hands`` and write the improved ones into its file.
@@ -115,8 +151,10 @@ def refine_postures(
     :func:`~typetele.library.refine.refine_contract` searches each role and hand that fails a test; a
     posture kept on one hand of a family is tried first on the family's other hands (a mirror model
     takes the same angles). With ``proof``, a posture passing every test must also let that task's
-    scripted solution succeed on ``proof_seeds``. Returns one row per role and hand: problems before
-    and after, the score (mm) and whether it was written."""
+    scripted solution succeed on ``proof_seeds``, or with ``proof_operator`` succeed in as many of
+    that operator's teleoperation trials on those seeds as the stored posture (:func:`trial_proof`).
+    Returns one row per role and hand: problems before and after, the score (mm) and whether it was
+    written."""
     from typetele.library.library import TypeLibrary, load_type_file
     from typetele.library.refine import judge, refine_contract, searched_posture
     from typetele.library.transfer import as_stored
@@ -136,8 +174,13 @@ def refine_postures(
         for hand_name in hands:
             hand = load_hand(hand_name)
             v = library.vectors(type_id, hand_name, role_name)
-            accept = None if proof is None else task_proof(
-                proof, type_id, hand_name, v.stretch, v.contract, searched_posture(kind), proof_seeds)
+            accept = None
+            if proof is not None:
+                which = searched_posture(kind)
+                accept = (task_proof(proof, type_id, hand_name, v.stretch, v.contract, which, proof_seeds)
+                          if proof_operator is None else
+                          trial_proof(proof, kind, hand_name, v.stretch, v.contract, which, proof_seeds,
+                                      proof_operator))
             before = judge(kind, role_name, hand_name, v.stretch, v.contract)
             pair, after = {"stretch": v.stretch, "contract": v.contract}, before
             family = hand_name.rsplit("_", 1)[0]
