@@ -214,3 +214,14 @@ def test_a_trial_proof_refuses_a_hand_the_trials_do_not_run() -> None:
     with pytest.raises(TypeteleError, match="LEAP"):
         trial_proof("pick_place", LIBRARY.get("power_sphere_grasp"), "allegro_right", v.stretch, v.contract,
                     "contract", (0,), "scripted")
+
+
+def test_refining_the_stretch_leaves_the_contract_as_it_was() -> None:
+    kind = LIBRARY.get("scissors_grasp")
+    v = LIBRARY.vectors("scissors_grasp", "allegro_right")
+    result = refine_contract(kind, "hand", "allegro_right", v.stretch, v.contract, which="stretch", iterations=3)
+    assert result.which == "stretch"
+    limits = load_hand("allegro_right").joint_limits
+    np.testing.assert_array_equal(result.contract, np.clip(np.round(v.contract, 4), limits[:, 0], limits[:, 1]))
+    with pytest.raises(ValueError, match="which"):
+        refine_contract(kind, "hand", "allegro_right", v.stretch, v.contract, which="open", iterations=1)

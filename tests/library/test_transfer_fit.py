@@ -74,7 +74,7 @@ def test_the_fit_never_keeps_a_self_colliding_candidate_and_never_adds_problems(
     transfer = HandTransfer("allegro_left")
     for type_id in ("hook_grasp", "tripod_pinch"):
         kind = library.get(type_id)
-        for result in transfer_type(kind, transfer, library.vectors):
+        for result in transfer_type(kind, transfer, library.vectors, refine_iterations=4):
             assert result.fit is not None
             assert len(result.fit.problems) <= len(result.fit.problems_before)
             assert not any(p.startswith("self-collision") for p in result.fit.problems) or \

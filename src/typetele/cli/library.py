@@ -516,6 +516,10 @@ def transfer(
     fit: bool = typer.Option(
         True, "--fit/--no-fit", help="Fit each contract in physics until the type's tests pass (see below)."
     ),
+    refine_iterations: int = typer.Option(
+        80, "--refine-iterations", callback=number_in(0, 2000),
+        help="Postures the fit's last stage judges in joint space (0: no joint-space search).",
+    ),
 ) -> None:
     """Derive each type's postures for another hand from its LEAP design and write them into the type files.
 
@@ -525,8 +529,8 @@ def transfer(
     (static checks, hold tests, function test); when it fails, the fingers meant for its objects close
     onto them from the stretch posture, stop at first touch and press on step by step, a finger that sinks
     more than 10 mm into its object is also tried eased back towards stretch, and the candidate
-    with the fewest problems is kept. Roles that still self-collide are reported and not written (exit
-    code 2).
+    with the fewest problems is kept; one still failing is last searched in joint space (the search of
+    `library refine`). Roles that still self-collide are reported and not written (exit code 2).
     """
     import json
 
@@ -549,7 +553,7 @@ def transfer(
         transfer_to = HandTransfer(hand_name)
         for type_id in chosen:
             kind = library.get(type_id)
-            results = transfer_type(kind, transfer_to, library.vectors, fit=fit)
+            results = transfer_type(kind, transfer_to, library.vectors, fit=fit, refine_iterations=refine_iterations)
             clean = [r for r in results if not r.self_collisions]
             failed += len(results) - len(clean)
             path = Path(kind.source)

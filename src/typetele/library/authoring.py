@@ -153,8 +153,8 @@ def refine_postures(
     takes the same angles). With ``proof``, a posture passing every test must also let that task's
     scripted solution succeed on ``proof_seeds``, or with ``proof_operator`` succeed in as many of
     that operator's teleoperation trials on those seeds as the stored posture (:func:`trial_proof`).
-    Returns one row per role and hand: problems before and after, the score (mm) and whether it was
-    written."""
+    A stretch posture still overlapping an object is then searched too. Returns one row per role and
+    hand: problems before and after, the score (mm) and whether it was written."""
     from typetele.library.library import TypeLibrary, load_type_file
     from typetele.library.refine import judge, refine_contract, searched_posture
     from typetele.library.transfer import as_stored
@@ -193,6 +193,11 @@ def refine_postures(
                 log(f"{type_id}/{role_name} on {hand_name}: {len(before.problems)} problems, refining")
                 result = refine_contract(kind, role_name, hand_name, v.stretch, v.contract, fingers=fingers,
                                          iterations=iterations, seed=seed, accept=accept, log=log)
+                if any("stretch posture already overlaps" in p for p in result.after.problems) and accept is None:
+                    log(f"{type_id}/{role_name} on {hand_name}: the stretch overlaps an object, refining it")
+                    result = refine_contract(kind, role_name, hand_name, result.stretch, result.contract,
+                                             fingers=fingers, iterations=iterations, seed=seed, which="stretch",
+                                             log=log)
                 pair, after = {"stretch": result.stretch, "contract": result.contract}, result.after
             written = len(after.problems) < len(before.problems)  # fewer failures, not just a better score
             if written:

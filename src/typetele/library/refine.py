@@ -154,18 +154,21 @@ def refine_contract(
     seed: int = 0,
     step: float = STEP,
     accept: Callable[[FloatArray], bool] | None = None,
+    which: str | None = None,
     log: Callable[[str], None] | None = None,
 ) -> RefineResult:
     """Search the joints of ``fingers`` (default :func:`holding_fingers`) for postures that pass the
-    role's tests, starting from ``stretch`` and ``contract``; only :func:`searched_posture` changes (the
-    contract, or the stretch of a type whose function test is done open). ``accept``, when given, is a
-    further check (a task's scripted proof) of the searched posture that one passing every test must
-    pass to be kept; it is asked only of those."""
+    role's tests, starting from ``stretch`` and ``contract``; only ``which`` changes (default
+    :func:`searched_posture`: the contract, or the stretch of a type whose function test is done
+    open). ``accept``, when given, is a further check (a task's scripted proof) of the searched
+    posture that one passing every test must pass to be kept; it is asked only of those."""
     from typetele.library.transfer import as_stored, joint_coupling
 
     hand = load_hand(hand_name)
     coupling = joint_coupling(hand)
-    which = searched_posture(kind)
+    which = which or searched_posture(kind)
+    if which not in ("stretch", "contract"):
+        raise ValueError(f"which must be 'stretch' or 'contract', not {which!r}")
     pair = {"stretch": as_stored(hand, np.asarray(stretch, dtype=np.float64)),
             "contract": as_stored(hand, np.asarray(contract, dtype=np.float64))}
     before = judge(kind, role, hand_name, pair["stretch"], pair["contract"])

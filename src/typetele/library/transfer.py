@@ -474,7 +474,8 @@ def _fitted_posture(transfer: HandTransfer, q: FloatArray) -> TransferredPosture
     return TransferredPosture(q=q, targets=transfer.ik.tips(q), residuals=dict.fromkeys(transfer.target.fingers, 0.0))
 
 
-def transfer_role(kind, role: str, transfer: HandTransfer, vectors, *, fit: bool = True) -> RoleTransfer:  # type: ignore[no-untyped-def]
+def transfer_role(kind, role: str, transfer: HandTransfer, vectors, *, fit: bool = True,  # type: ignore[no-untyped-def]
+                  refine_iterations: int | None = None) -> RoleTransfer:
     """Transfer one role of ``kind``; ``vectors`` is ``TypeLibrary.vectors``. With ``fit``, the postures
     are then fitted in physics (:func:`~typetele.library.transfer_fit.fit_contract`)."""
     from typetele.library.checks import check_postures
@@ -510,7 +511,7 @@ def transfer_role(kind, role: str, transfer: HandTransfer, vectors, *, fit: bool
     report = check_postures(transfer.target.name, stretch.q, contract.q, (), chosen.finger_roles)
     fitted = None
     if fit and not report.self_collisions:
-        fitted = fit_contract(kind, role, transfer, stretch.q, contract.q)
+        fitted = fit_contract(kind, role, transfer, stretch.q, contract.q, refine_iterations=refine_iterations)
         if fitted.candidate != GEOMETRIC:
             stretch = _fitted_posture(transfer, fitted.stretch)
             contract = _fitted_posture(transfer, fitted.q)
@@ -531,10 +532,11 @@ def transfer_role(kind, role: str, transfer: HandTransfer, vectors, *, fit: bool
     return result
 
 
-def transfer_type(kind, transfer: HandTransfer, vectors, *, fit: bool = True) -> list[RoleTransfer]:  # type: ignore[no-untyped-def]
+def transfer_type(kind, transfer: HandTransfer, vectors, *, fit: bool = True,  # type: ignore[no-untyped-def]
+                  refine_iterations: int | None = None) -> list[RoleTransfer]:
     """Every role of ``kind`` that has LEAP postures, transferred to ``transfer.target`` (and fitted)."""
     return [
-        transfer_role(kind, role, transfer, vectors, fit=fit)
+        transfer_role(kind, role, transfer, vectors, fit=fit, refine_iterations=refine_iterations)
         for role, chosen in kind.roles.items()
         if transfer.source.name in chosen.postures
     ]

@@ -246,8 +246,10 @@ def _flat_candidates(kind: ManipulationType, hand_name: str, stretch: FloatArray
 
 
 def fit_contract(kind: ManipulationType, role: str, transfer, stretch: FloatArray,  # type: ignore[no-untyped-def]
-                 contract: FloatArray) -> FitResult:
-    """The stretch and contract postures of ``role`` on ``transfer.target`` that pass the most of its tests."""
+                 contract: FloatArray, *, refine_iterations: int | None = None) -> FitResult:
+    """The stretch and contract postures of ``role`` on ``transfer.target`` that pass the most of its tests;
+    ``refine_iterations`` postures judged by the last, joint-space stage (default
+    :data:`typetele.library.refine.ITERATIONS`; 0 skips it)."""
     hand_name = transfer.target.name
     before = role_problems(kind, role, hand_name, stretch, contract)
     best = FitResult(q=contract, stretch=stretch, candidate=GEOMETRIC, problems_before=before, problems=before)
@@ -270,15 +272,19 @@ def fit_contract(kind: ManipulationType, role: str, transfer, stretch: FloatArra
         best.q, best.stretch, best.candidate, best.problems = flat_contract, flat_stretch, name, problems
         if not problems:
             return best
-    return _refined(kind, role, hand_name, best)
+    return _refined(kind, role, hand_name, best, refine_iterations)
 
 
-def _refined(kind: ManipulationType, role: str, hand_name: str, best: FitResult) -> FitResult:
+def _refined(kind: ManipulationType, role: str, hand_name: str, best: FitResult,
+             iterations: int | None) -> FitResult:
     """``best`` searched further in joint space (:func:`~typetele.library.refine.refine_contract`) when
     it still fails a test; the refined posture is kept only when it has fewer problems."""
-    from typetele.library.refine import refine_contract
+    from typetele.library.refine import ITERATIONS, refine_contract
 
-    refined = refine_contract(kind, role, hand_name, best.stretch, best.q)
+    iterations = ITERATIONS if iterations is None else iterations
+    if iterations <= 0:
+        return best
+    refined = refine_contract(kind, role, hand_name, best.stretch, best.q, iterations=iterations)
     best.tried += refined.iterations
     if len(refined.after.problems) < len(best.problems):
         best.q, best.stretch, best.problems = refined.contract, refined.stretch, list(refined.after.problems)
