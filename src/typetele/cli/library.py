@@ -466,12 +466,15 @@ def refine(
     ),
     json_output: bool = typer.Option(False, "--json", help="Print one JSON report instead of lines."),
 ) -> None:
-    """Refine stored contract postures in joint space until the type's own tests pass (for maintainers).
+    """Refine stored postures in joint space until the type's own tests pass (for maintainers).
 
-    A seeded local search over the joints of the fingers that hold (not one on a trigger or a pump
-    head): a step is kept when fewer of the tests `library test` runs fail, or as many and the objects
-    move less under gravity and settle nearer where the design put them. The improved contract is written
-    into the type file; a role already passing is left as it is. Exit code 1 if a role still fails.
+    A seeded local search over the joints of the fingers that hold (a finger on a trigger or a pump
+    head only when that part is not pushed far enough): a step is kept when fewer of the tests
+    `library test` runs fail, or as many and the postures miss by less (static checks' shortfall, hold
+    displacements, how far the closing moves the object, a function test's shortfall). The contract is
+    searched, or the stretch of a press or sweep, or a stretch that overlaps an object. The improved
+    postures are written into the type file; a role already passing is left as it is. Exit code 1 if
+    a role still fails.
     """
     from typetele.errors import TypeteleError
     from typetele.library.authoring import refine_postures
