@@ -67,16 +67,9 @@ class FitResult:
 def role_problems(kind: ManipulationType, role: str, hand_name: str, stretch: FloatArray,
                   contract: FloatArray) -> list[str]:
     """Every problem ``typetele library test`` would report for one role on one hand (no pair test)."""
-    from typetele.library.checks import check_role
-    from typetele.library.function_test import function_test
-    from typetele.library.hold_test import hold_test
+    from typetele.library.refine import judge
 
-    problems = list(check_role(kind, role, hand_name, stretch, contract).problems)
-    for hold in kind.roles[role].holds:
-        problems += [f"hold {hold.name}: {p}" for p in hold_test(hand_name, stretch, contract, hold).problems]
-    if kind.function is not None:
-        problems += [f"function: {p}" for p in function_test(kind, hand_name, stretch, contract).problems]
-    return problems
+    return list(judge(kind, role, hand_name, stretch, contract).problems)
 
 
 def _self_collides(problems: list[str]) -> bool:
