@@ -123,6 +123,35 @@ def test_refining_keeps_the_couplings_the_limits_and_never_a_worse_posture() -> 
     np.testing.assert_array_equal(result.stretch, np.clip(np.round(v.stretch, 4), *hand.joint_limits.T))
 
 
+#: a Shadow small-diameter wrap contract that holds the broom handle but whose fore and middle distal
+#: phalanges sink 18.5 mm into it (the static check allows 12): a random step moves every joint of
+#: every finger at once, and three passes of it did not find a way out; one joint at a time does
+DEEP_WRAP = {
+    "rh_FFJ4": 0.349066, "rh_FFJ3": 0.1978, "rh_FFJ2": 1.4864, "rh_FFJ1": 1.5081, "rh_MFJ4": 0.349066,
+    "rh_MFJ3": 0.0878, "rh_MFJ2": 1.4277, "rh_MFJ1": 1.5164, "rh_RFJ4": -0.349066, "rh_RFJ3": -0.1613,
+    "rh_RFJ2": 1.3722, "rh_RFJ1": 1.365, "rh_LFJ5": 0.0, "rh_LFJ4": -0.349066, "rh_LFJ3": 0.4486,
+    "rh_LFJ2": 1.3073, "rh_LFJ1": 1.0944, "rh_THJ5": 0.7883, "rh_THJ4": 1.0191, "rh_THJ3": 0.1458,
+    "rh_THJ2": 0.1697, "rh_THJ1": 0.5881,
+}
+
+
+def test_coordinate_sweeps_turn_one_joint_at_a_time_out_of_a_thin_handle() -> None:
+    kind = LIBRARY.get("small_diameter_wrap")
+    hand = load_hand("shadow_right")
+    v = LIBRARY.vectors("small_diameter_wrap", "shadow_right")
+    deep = v.contract.copy()
+    for name, value in DEEP_WRAP.items():
+        deep[hand.joint_names.index(name)] = value
+    result = refine_contract(kind, "hand", "shadow_right", v.stretch, deep, iterations=0, sweeps=2)
+    assert any("presses" in p for p in result.before.problems)
+    assert result.after.problems == ()
+    assert 0 < result.kept <= result.iterations <= 2 * 2 * 22
+    assert not np.array_equal(result.contract, np.round(deep, 4))
+    # without the sweeps nothing is searched
+    none = refine_contract(kind, "hand", "shadow_right", v.stretch, deep, iterations=0)
+    assert none.iterations == 0 and none.after == none.before
+
+
 def test_a_finger_the_hand_lacks_is_refused() -> None:
     kind = LIBRARY.get("trigger_grasp")
     v = LIBRARY.vectors("trigger_grasp", "allegro_right")

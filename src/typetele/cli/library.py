@@ -451,6 +451,10 @@ def refine(
     role: str | None = typer.Option(None, "--role", help="Only this role (default: every role with postures)."),
     iterations: int = typer.Option(80, "--iterations", callback=number_in(1, 2000), help="Postures to judge."),
     seed: int = typer.Option(0, "--seed", callback=number_in(0, 2**31 - 1), help="Search seed."),
+    sweeps: int = typer.Option(
+        3, "--sweeps", callback=number_in(0, 10),
+        help="Coordinate sweeps (one joint at a time) after the random search, where tests still fail.",
+    ),
     finger: list[str] = typer.Option(None, "--finger", help="Finger to search (repeatable; default: those that hold)."),
     proof: str | None = typer.Option(
         None, "--proof", help="A task whose scripted solution must still succeed (e.g. spray for trigger_grasp)."
@@ -471,10 +475,12 @@ def refine(
     A seeded local search over the joints of the fingers that hold (a finger on a trigger or a pump
     head only when that part is not pushed far enough): a step is kept when fewer of the tests
     `library test` runs fail, or as many and the postures miss by less (static checks' shortfall, hold
-    displacements, how far the closing moves the object, a function test's shortfall). The contract is
-    searched, or the stretch of a press or sweep, or a stretch that overlaps an object. The improved
-    postures are written into the type file; a role already passing is left as it is. Exit code 1 if
-    a role still fails.
+    displacements, how far the closing moves the object, a function test's shortfall); then, where
+    tests still fail, coordinate sweeps turn one joint at a time. The contract is searched, or the
+    stretch of a press or sweep, or a stretch that overlaps an object. A bimanual type given both hands
+    of a family whose pair test fails then has both hands searched together (a row with role "pair").
+    The improved postures are written into the type file; a role already passing is left as it is.
+    Exit code 1 if a role still fails.
     """
     from typetele.errors import TypeteleError
     from typetele.library.authoring import refine_postures
@@ -492,7 +498,7 @@ def refine(
     for type_id in type_ids:
         rows += refine_postures(
             type_id, list(hand), role=role, directory=directory or BUILTIN_DIR, iterations=iterations, seed=seed,
-            fingers=finger or None, proof=proof, proof_seeds=seeds, proof_operator=proof_operator,
+            fingers=finger or None, proof=proof, proof_seeds=seeds, proof_operator=proof_operator, sweeps=sweeps,
             log=lambda line: err_console.print(line, highlight=False, soft_wrap=True),
         )
     failing = [r for r in rows if r["problems"]]

@@ -132,6 +132,37 @@ def trial_proof(task: str, kind, hand_name: str, stretch, contract, which: str, 
     return passes
 
 
+def _refine_pair_stage(kind, family: str, data: dict[str, Any], iterations: int, seed: int,  # type: ignore[no-untyped-def]
+                       sweeps: int, log: Callable[[str], None]) -> dict[str, Any]:
+    """Refine both hands of ``family`` together when ``kind``'s pair test fails; write them into ``data``
+    (the type file's JSON) when fewer problems remain. Returns the row of ``refine_postures``."""
+    from typetele.library.library import TypeLibrary
+    from typetele.library.refine_pair import judge_pair, refine_pair
+
+    library = TypeLibrary([kind])
+    hands = {side: f"{family}_{side}" for side in ("left", "right")}
+    postures = {}
+    for side, hand_name in hands.items():
+        v = library.vectors(kind.id, hand_name, kind.hand_roles[side])
+        postures[side] = {"stretch": v.stretch, "contract": v.contract}
+    before = after = judge_pair(kind, family, postures)
+    if any(p.startswith("pair: ") for p in before.problems):
+        log(f"{kind.id} pair on {family}: {len(before.problems)} problems, refining both hands")
+        result = refine_pair(kind, family, postures, iterations=iterations, seed=seed, sweeps=sweeps, log=log)
+        postures, after = result.postures, result.after
+    written = len(after.problems) < len(before.problems)
+    if written:
+        for side, hand_name in hands.items():
+            stored = data["roles"][kind.hand_roles[side]]["postures"][hand_name]
+            for key, q in postures[side].items():
+                stored[key] = stored_joints(load_hand(hand_name), q)
+    log(f"{kind.id} pair on {family}: {len(before.problems)} -> {len(after.problems)} problems"
+        f"{' (written)' if written else ''}")
+    return {"type": kind.id, "role": "pair", "hand": family, "written": written,
+            "problems_before": list(before.problems), "problems": list(after.problems),
+            "score_before_mm": round(before.score * 1000, 1), "score_mm": round(after.score * 1000, 1)}
+
+
 def refine_postures(
     type_id: str,
     hands: list[str],
@@ -144,6 +175,7 @@ def refine_postures(
     proof: str | None = None,
     proof_seeds: tuple[int, ...] = (0,),
     proof_operator: str | None = None,
+    sweeps: int = 0,
     log: Callable[[str], None] = print,
 ) -> list[dict[str, Any]]:
     """Refine the stored contract postures of ``type_id`` on ``hands`` and write the improved ones into its file.
@@ -153,8 +185,12 @@ def refine_postures(
     takes the same angles). With ``proof``, a posture passing every test must also let that task's
     scripted solution succeed on ``proof_seeds``, or with ``proof_operator`` succeed in as many of
     that operator's teleoperation trials on those seeds as the stored posture (:func:`trial_proof`).
-    A stretch posture still overlapping an object is then searched too. Returns one row per role and
-    hand: problems before and after, the score (mm) and whether it was written."""
+    ``sweeps`` coordinate sweeps follow the random search where problems remain.
+    A stretch posture still overlapping an object is then searched too. A bimanual type given both
+    hands of a family (and no ``role``) whose pair test still fails then has both hands searched
+    together (:func:`~typetele.library.refine_pair.refine_pair`). Returns one row per role and hand
+    (and per pair, role ``"pair"``, hand the family): problems before and after, the score (mm) and
+    whether it was written."""
     from typetele.library.library import TypeLibrary, load_type_file
     from typetele.library.refine import judge, refine_contract, searched_posture
     from typetele.library.transfer import as_stored
@@ -192,12 +228,12 @@ def refine_postures(
             if after.problems:
                 log(f"{type_id}/{role_name} on {hand_name}: {len(before.problems)} problems, refining")
                 result = refine_contract(kind, role_name, hand_name, v.stretch, v.contract, fingers=fingers,
-                                         iterations=iterations, seed=seed, accept=accept, log=log)
+                                         iterations=iterations, seed=seed, accept=accept, sweeps=sweeps, log=log)
                 if any("stretch posture already overlaps" in p for p in result.after.problems) and accept is None:
                     log(f"{type_id}/{role_name} on {hand_name}: the stretch overlaps an object, refining it")
                     result = refine_contract(kind, role_name, hand_name, result.stretch, result.contract,
                                              fingers=fingers, iterations=iterations, seed=seed, which="stretch",
-                                             log=log)
+                                             sweeps=sweeps, log=log)
                 pair, after = {"stretch": result.stretch, "contract": result.contract}, result.after
             written = len(after.problems) < len(before.problems)  # fewer failures, not just a better score
             if written:
@@ -213,6 +249,11 @@ def refine_postures(
                 f"{' (written)' if written else ''}")
     from typetele.library.schema import parse_type
 
+    if kind.pair is not None and role is None:
+        for family in dict.fromkeys(h.rsplit("_", 1)[0] for h in hands):
+            if all(f"{family}_{side}" in hands for side in ("left", "right")):
+                rows.append(_refine_pair_stage(parse_type(data, str(path)), family, data, iterations, seed, sweeps,
+                                               log))
     if any(row["written"] for row in rows):
         parse_type(data, str(path))  # the same validation as any type file
         path.write_text(json.dumps(data, indent=2) + "\n", encoding="utf-8")

@@ -53,6 +53,7 @@ class HoldResult:
         settle_shift: m, how far the closing moved the bodies' centres from where they were placed (largest).
         settle_turn: rad, how far it turned them (largest): a part built round the design pose (a
             trigger, a pump head) is off by as much.
+        hands_clash: m, a pair test's deepest overlap of the two hands, at stretch or contract.
     """
 
     name: str
@@ -61,6 +62,7 @@ class HoldResult:
     problems: list[str] = field(default_factory=list)
     settle_shift: float = 0.0
     settle_turn: float = 0.0
+    hands_clash: float = 0.0
 
     @property
     def ok(self) -> bool:
@@ -205,6 +207,7 @@ def pair_test(kind: ManipulationType, family: str, vectors) -> HoldResult:
     scene = build_physics_scene(placements, list(kind.pair.bodies))
     clash = {which: hands_overlap(scene, q) for which, q in (("stretch", stretch), ("contract", contract))}
     result = run_hold(scene, stretch, contract, "pair")
+    result.hands_clash = max(clash.values())
     for which, depth in clash.items():
         if depth > HANDS_CLEARANCE:
             result.problems.append(f"the two hands run into each other at {which} ({depth * 1000:.1f} mm)")

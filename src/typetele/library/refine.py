@@ -33,6 +33,8 @@ ITERATIONS = 80
 STEP = 0.05  # rad, initial standard deviation of a step on each free joint
 MIN_STEP = 0.01  # rad
 GROW, SHRINK = 1.2, 0.95
+SWEEPS = 3  # coordinate sweeps after the random search (see coordinate_search)
+SWEEP_STEP = 0.1  # rad, a joint's turn in the first sweep (halved each sweep)
 HOLD_CAP = 0.1  # m, a direction's displacement counts at most this much (a fallen object falls no further)
 TURN_ARM = 0.03  # m per rad: a settling turn weighs as a shift of a point this far from the centre
 FUNCTION_WEIGHT = 0.1  # m per unit of a function test's shortfall (1: nothing of what it needs was done)
@@ -59,7 +61,9 @@ class Judgement:
 
     @property
     def self_collides(self) -> bool:
-        return any(p.startswith("self-collision") for p in self.problems)
+        # a pair's judgement prefixes each hand's problems with its side ("left: self-collision ...")
+        return any(p.split(": ", 1)[-1].startswith("self-collision") or p.startswith("self-collision")
+                   for p in self.problems)
 
 
 @dataclass
@@ -155,13 +159,16 @@ def refine_contract(
     step: float = STEP,
     accept: Callable[[FloatArray], bool] | None = None,
     which: str | None = None,
+    sweeps: int = 0,
     log: Callable[[str], None] | None = None,
 ) -> RefineResult:
     """Search the joints of ``fingers`` (default :func:`holding_fingers`) for postures that pass the
     role's tests, starting from ``stretch`` and ``contract``; only ``which`` changes (default
     :func:`searched_posture`: the contract, or the stretch of a type whose function test is done
     open). ``accept``, when given, is a further check (a task's scripted proof) of the searched
-    posture that one passing every test must pass to be kept; it is asked only of those."""
+    posture that one passing every test must pass to be kept; it is asked only of those. When
+    problems remain after ``iterations`` random steps, ``sweeps`` coordinate sweeps
+    (:func:`coordinate_search`) go on from the kept posture."""
     from typetele.library.transfer import as_stored, joint_coupling
 
     hand = load_hand(hand_name)
@@ -180,29 +187,121 @@ def refine_contract(
         raise ValueError(f"{hand_name} has no finger {unknown} (it has {list(hand.fingers)})")
     joints = {j for f in chosen for j in hand.finger_joints[f]}
     columns = np.array([c for c, j in enumerate(coupling.free) if int(j) in joints], dtype=np.int64)
-    rng = np.random.default_rng(seed)
     result = RefineResult(stretch=pair["stretch"], contract=pair["contract"], which=which, before=before,
                           after=before, fingers=chosen)
     if columns.size == 0:
         return result
+
+    def trial_of(u: FloatArray) -> dict[str, FloatArray]:
+        return dict(pair, **{which: as_stored(hand, coupling.joints(u))})
+
+    def judged(u: FloatArray) -> Judgement:
+        trial = trial_of(u)
+        return judge(kind, role, hand_name, trial["stretch"], trial["contract"])
+
+    def stored(u: FloatArray) -> FloatArray:
+        return coupling.free_part(trial_of(u)[which])
+
+    accepts = None if accept is None else (lambda u: accept(trial_of(u)[which]))
+    search = local_search(coupling.free_part(pair[which]), columns, coupling.u_limits, judged, before,
+                          iterations=iterations, seed=seed, step=step, accept=accepts, stored=stored, log=log)
+    if search.after.problems and sweeps > 0:
+        more = coordinate_search(search.u, columns, coupling.u_limits, judged, search.after, sweeps=sweeps,
+                                 accept=accepts, stored=stored, log=log)
+        search = SearchResult(u=more.u, after=more.after, iterations=search.iterations + more.iterations,
+                              kept=search.kept + more.kept)
+    kept = trial_of(search.u)
+    result.stretch, result.contract, result.after = kept["stretch"], kept["contract"], search.after
+    result.iterations, result.kept = search.iterations, search.kept
+    return result
+
+
+@dataclass
+class SearchResult:
+    """What :func:`local_search` kept: the free joint vector ``u`` (rad), its judgement, the counts."""
+
+    u: FloatArray
+    after: Judgement
+    iterations: int = 0
+    kept: int = 0
+
+
+def local_search(
+    u: FloatArray,
+    columns: npt.NDArray[np.int64],
+    limits: FloatArray,
+    judged: Callable[[FloatArray], Judgement],
+    before: Judgement,
+    *,
+    iterations: int = ITERATIONS,
+    seed: int = 0,
+    step: float = STEP,
+    accept: Callable[[FloatArray], bool] | None = None,
+    stored: Callable[[FloatArray], FloatArray] | None = None,
+    log: Callable[[str], None] | None = None,
+) -> SearchResult:
+    """The (1+1) evolution strategy of the module over ``u[columns]`` (rad, inside ``limits``, (k, 2)):
+    a step is kept when ``judged`` ranks it better (:attr:`Judgement.key`), it does not self-collide,
+    and, when it has no problems left, ``accept`` (if given) takes it. ``stored`` maps a kept ``u`` to
+    the one its stored (rounded) posture has, the next steps' start."""
+    rng = np.random.default_rng(seed)
+    out = SearchResult(u=np.asarray(u, dtype=np.float64).copy(), after=before)
     sigma = step
-    best_u = coupling.free_part(pair[which])
     for i in range(iterations):
-        u = best_u.copy()
-        u[columns] += rng.normal(0.0, sigma, columns.size)
-        u = np.clip(u, coupling.u_limits[:, 0], coupling.u_limits[:, 1])
-        trial = dict(pair, **{which: as_stored(hand, coupling.joints(u))})
-        seen = judge(kind, role, hand_name, trial["stretch"], trial["contract"])
-        result.iterations += 1
-        if not seen.self_collides and seen.key < result.after.key and (
-            seen.problems or accept is None or accept(trial[which])
-        ):
-            best_u, pair, result.after = coupling.free_part(trial[which]), trial, seen
-            result.stretch, result.contract = trial["stretch"], trial["contract"]
-            result.kept += 1
+        trial = out.u.copy()
+        trial[columns] += rng.normal(0.0, sigma, columns.size)
+        trial = np.clip(trial, limits[:, 0], limits[:, 1])
+        seen = judged(trial)
+        out.iterations += 1
+        if _keeps(seen, out.after, trial, accept):
+            out.u, out.after = (trial if stored is None else stored(trial)), seen
+            out.kept += 1
             sigma *= GROW
             if log is not None:
                 log(f"  step {i}: {len(seen.problems)} problems, score {seen.score * 1000:.1f} mm")
         else:
             sigma = max(MIN_STEP, sigma * SHRINK)
-    return result
+    return out
+
+
+def _keeps(seen: Judgement, best: Judgement, trial: FloatArray, accept: Callable[[FloatArray], bool] | None) -> bool:
+    """A step is kept when it ranks better, does not self-collide and, passing every test, ``accept`` takes it."""
+    return not seen.self_collides and seen.key < best.key and (bool(seen.problems) or accept is None or accept(trial))
+
+
+def coordinate_search(
+    u: FloatArray,
+    columns: npt.NDArray[np.int64],
+    limits: FloatArray,
+    judged: Callable[[FloatArray], Judgement],
+    before: Judgement,
+    *,
+    sweeps: int = SWEEPS,
+    step: float = SWEEP_STEP,
+    accept: Callable[[FloatArray], bool] | None = None,
+    stored: Callable[[FloatArray], FloatArray] | None = None,
+    log: Callable[[str], None] | None = None,
+) -> SearchResult:
+    """Joint by joint: each of ``u[columns]`` (rad, inside ``limits``) turned by +``step``, else by -``step``,
+    the turn kept as :func:`local_search` keeps a step; ``step`` halves each sweep. Stops after a sweep
+    that leaves no problem. A finger a random step moves as a whole can need one joint turned alone
+    (a distal joint opened out of a thin handle): this finds that in a few dozen judgements."""
+    out = SearchResult(u=np.asarray(u, dtype=np.float64).copy(), after=before)
+    for sweep in range(sweeps):
+        delta = step / 2**sweep
+        for c in columns:
+            for sign in (1.0, -1.0):
+                trial = out.u.copy()
+                trial[c] = np.clip(trial[c] + sign * delta, limits[c, 0], limits[c, 1])
+                seen = judged(trial)
+                out.iterations += 1
+                if _keeps(seen, out.after, trial, accept):
+                    out.u, out.after = (trial if stored is None else stored(trial)), seen
+                    out.kept += 1
+                    if log is not None:
+                        log(f"  sweep {sweep}, joint column {int(c)} {sign * delta:+.3f} rad: {len(seen.problems)} "
+                            f"problems, score {seen.score * 1000:.1f} mm")
+                    break
+        if not out.after.problems:
+            break
+    return out
