@@ -14,7 +14,7 @@ from typetele.library import TypeLibrary
 from typetele.library.authoring import refine_postures
 from typetele.library.library import BUILTIN_DIR
 from typetele.library.refine import Judgement
-from typetele.library.refine_pair import judge_pair, refine_pair
+from typetele.library.refine_pair import ROLE_WEIGHT, judge_pair, refine_pair
 from typetele.library.transfer import joint_coupling
 from typetele.robots.hands import load_hand
 
@@ -40,6 +40,20 @@ def test_a_pair_that_holds_has_no_problems_and_one_left_open_drops_the_box() -> 
     dropped = judge_pair(kind, "leap", opened)
     assert any(p.startswith("pair: gravity") for p in dropped.problems)
     assert dropped.key > held.key
+
+
+def test_a_role_problem_ranks_above_any_number_of_pair_problems() -> None:
+    kind = LIBRARY.get("bimanual_squeeze")
+    hand = load_hand("leap_left")
+    deep = _stored("bimanual_squeeze", "leap")
+    s, c = deep["left"]["stretch"], deep["left"]["contract"]
+    deep["left"]["contract"] = np.clip(s + 1.6 * (c - s), *hand.joint_limits.T)  # presses through the box
+    judged = judge_pair(kind, "leap", deep)
+    role_problems = [p for p in judged.problems if p.startswith(("left: ", "right: "))]
+    assert role_problems
+    assert judged.penalty == (ROLE_WEIGHT - 1) * len(role_problems)
+    six_pair_problems = Judgement(tuple(f"pair: gravity {d}: moves 50 mm (max 20)" for d in "123456"), 0.0)
+    assert Judgement(("left: one",), 0.0, ROLE_WEIGHT - 1).key > six_pair_problems.key
 
 
 def test_a_side_prefixed_self_collision_is_still_a_self_collision() -> None:

@@ -150,7 +150,7 @@ def _refine_pair_stage(kind, family: str, data: dict[str, Any], iterations: int,
         log(f"{kind.id} pair on {family}: {len(before.problems)} problems, refining both hands")
         result = refine_pair(kind, family, postures, iterations=iterations, seed=seed, sweeps=sweeps, log=log)
         postures, after = result.postures, result.after
-    written = len(after.problems) < len(before.problems)
+    written = after.key[0] < before.key[0]  # fewer failures, a role's own counted as ROLE_WEIGHT
     if written:
         for side, hand_name in hands.items():
             stored = data["roles"][kind.hand_roles[side]]["postures"][hand_name]

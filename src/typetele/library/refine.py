@@ -46,6 +46,7 @@ class Judgement:
 
     Attributes:
         problems: every problem ``typetele library test`` reports for the role (no pair test).
+        penalty: a count added to ``len(problems)`` where :attr:`key` ranks postures.
         score: m, the static checks' shortfall (:class:`~typetele.library.checks.PostureReport`), plus
             the sum over hold tests and directions of the displacement (capped at :data:`HOLD_CAP`),
             each hold's settling shift and :data:`TURN_ARM` times its turn, plus
@@ -54,10 +55,11 @@ class Judgement:
 
     problems: tuple[str, ...]
     score: float
+    penalty: int = 0  # problems counted on top of ``problems`` in the ranking (a pair's role problems weigh more)
 
     @property
     def key(self) -> tuple[int, float]:
-        return len(self.problems), self.score
+        return len(self.problems) + self.penalty, self.score
 
     @property
     def self_collides(self) -> bool:

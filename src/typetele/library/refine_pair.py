@@ -32,6 +32,8 @@ from typetele.library.schema import ManipulationType
 
 FloatArray = npt.NDArray[np.float64]
 SIDES = ("left", "right")
+#: a problem of a role's own tests ranks as this many of the pair test's: a pair is not bought with a role
+ROLE_WEIGHT = 10
 Postures = Mapping[str, Mapping[str, FloatArray]]  # side -> {"stretch": (n,), "contract": (n,)} rad
 
 
@@ -42,7 +44,8 @@ class _Vectors:  # what hold_test.pair_test reads of TypeLibrary.vectors
 
 
 def judge_pair(kind: ManipulationType, family: str, postures: Postures) -> Judgement:
-    """Both roles' own judgements (problems prefixed with the side) and the pair test of ``postures``."""
+    """Both roles' own judgements (problems prefixed with the side) and the pair test of ``postures``;
+    each role problem ranks as :data:`ROLE_WEIGHT` problems (:attr:`Judgement.penalty`)."""
     from typetele.library.hold_test import pair_hands, pair_test
 
     if kind.pair is None:
@@ -54,12 +57,13 @@ def judge_pair(kind: ManipulationType, family: str, postures: Postures) -> Judge
         mine = judge(kind, kind.hand_roles[side], hands[side], postures[side]["stretch"], postures[side]["contract"])
         problems += [f"{side}: {p}" for p in mine.problems]
         score += mine.score
+    penalty = (ROLE_WEIGHT - 1) * len(problems)
     by_hand = {hands[s]: _Vectors(postures[s]["stretch"], postures[s]["contract"]) for s in SIDES}
     result = pair_test(kind, family, lambda _type, hand, _role: by_hand[hand])
     problems += [f"pair: {p}" for p in result.problems]
     score += sum(min(d, HOLD_CAP) if np.isfinite(d) else HOLD_CAP for d in result.displacement.values())
     score += result.settle_shift + TURN_ARM * result.settle_turn + result.hands_clash
-    return Judgement(tuple(problems), float(score))
+    return Judgement(tuple(problems), float(score), penalty)
 
 
 @dataclass
