@@ -204,14 +204,10 @@ def refine_contract(
     def stored(u: FloatArray) -> FloatArray:
         return coupling.free_part(trial_of(u)[which])
 
-    accepts = None if accept is None else (lambda u: accept(trial_of(u)[which]))
-    search = local_search(coupling.free_part(pair[which]), columns, coupling.u_limits, judged, before,
-                          iterations=iterations, seed=seed, step=step, accept=accepts, stored=stored, log=log)
-    if search.after.problems and sweeps > 0:
-        more = coordinate_search(search.u, columns, coupling.u_limits, judged, search.after, sweeps=sweeps,
-                                 accept=accepts, stored=stored, log=log)
-        search = SearchResult(u=more.u, after=more.after, iterations=search.iterations + more.iterations,
-                              kept=search.kept + more.kept)
+    space = SearchSpace(columns, coupling.u_limits, judged, stored=stored, log=log,
+                        accept=None if accept is None else (lambda u: accept(trial_of(u)[which])))
+    search = search_joints(space, coupling.free_part(pair[which]), before, iterations=iterations, seed=seed,
+                           step=step, sweeps=sweeps)
     kept = trial_of(search.u)
     result.stretch, result.contract, result.after = kept["stretch"], kept["contract"], search.after
     result.iterations, result.kept = search.iterations, search.kept
@@ -220,7 +216,7 @@ def refine_contract(
 
 @dataclass
 class SearchResult:
-    """What :func:`local_search` kept: the free joint vector ``u`` (rad), its judgement, the counts."""
+    """What a search kept: the free joint vector ``u`` (rad), its judgement, the counts."""
 
     u: FloatArray
     after: Judgement
@@ -228,81 +224,91 @@ class SearchResult:
     kept: int = 0
 
 
-def local_search(
-    u: FloatArray,
-    columns: npt.NDArray[np.int64],
-    limits: FloatArray,
-    judged: Callable[[FloatArray], Judgement],
-    before: Judgement,
-    *,
-    iterations: int = ITERATIONS,
-    seed: int = 0,
-    step: float = STEP,
-    accept: Callable[[FloatArray], bool] | None = None,
-    stored: Callable[[FloatArray], FloatArray] | None = None,
-    log: Callable[[str], None] | None = None,
-) -> SearchResult:
-    """The (1+1) evolution strategy of the module over ``u[columns]`` (rad, inside ``limits``, (k, 2)):
-    a step is kept when ``judged`` ranks it better (:attr:`Judgement.key`), it does not self-collide,
-    and, when it has no problems left, ``accept`` (if given) takes it. ``stored`` maps a kept ``u`` to
-    the one its stored (rounded) posture has, the next steps' start."""
+@dataclass(frozen=True)
+class SearchSpace:
+    """What a search moves and how it judges.
+
+    Attributes:
+        columns: (k,) indices of the entries of a free joint vector ``u`` the search may turn.
+        limits: (n, 2) rad bounds of every entry of ``u``.
+        judged: ``u`` -> its :class:`Judgement`.
+        accept: a further check of a ``u`` that passes every test (a task's proof); ``None``: none.
+        stored: maps a kept ``u`` to the one its stored (rounded) posture has, the next steps' start.
+        log: where a kept step is told.
+    """
+
+    columns: npt.NDArray[np.int64]
+    limits: FloatArray
+    judged: Callable[[FloatArray], Judgement]
+    accept: Callable[[FloatArray], bool] | None = None
+    stored: Callable[[FloatArray], FloatArray] | None = None
+    log: Callable[[str], None] | None = None
+
+    def clipped(self, u: FloatArray) -> FloatArray:
+        return np.clip(u, self.limits[:, 0], self.limits[:, 1])
+
+    def keeps(self, seen: Judgement, best: Judgement, trial: FloatArray) -> bool:
+        """A step is kept when it ranks better, does not self-collide and, passing every test, ``accept`` takes it."""
+        return not seen.self_collides and seen.key < best.key and (
+            bool(seen.problems) or self.accept is None or self.accept(trial)
+        )
+
+    def kept(self, out: SearchResult, trial: FloatArray, seen: Judgement, what: str) -> None:
+        out.u, out.after = (trial if self.stored is None else self.stored(trial)), seen
+        out.kept += 1
+        if self.log is not None:
+            self.log(f"  {what}: {len(seen.problems)} problems, score {seen.score * 1000:.1f} mm")
+
+
+def search_joints(space: SearchSpace, u: FloatArray, before: Judgement, *, iterations: int = ITERATIONS,
+                  seed: int = 0, step: float = STEP, sweeps: int = 0) -> SearchResult:
+    """:func:`local_search` from ``u``, then, where problems remain, ``sweeps`` of :func:`coordinate_search`."""
+    search = local_search(space, u, before, iterations=iterations, seed=seed, step=step)
+    if search.after.problems and sweeps > 0:
+        more = coordinate_search(space, search.u, search.after, sweeps=sweeps)
+        search = SearchResult(u=more.u, after=more.after, iterations=search.iterations + more.iterations,
+                              kept=search.kept + more.kept)
+    return search
+
+
+def local_search(space: SearchSpace, u: FloatArray, before: Judgement, *, iterations: int = ITERATIONS,
+                 seed: int = 0, step: float = STEP) -> SearchResult:
+    """The (1+1) evolution strategy of the module over ``u[space.columns]``, from ``u`` judged ``before``."""
     rng = np.random.default_rng(seed)
     out = SearchResult(u=np.asarray(u, dtype=np.float64).copy(), after=before)
     sigma = step
     for i in range(iterations):
         trial = out.u.copy()
-        trial[columns] += rng.normal(0.0, sigma, columns.size)
-        trial = np.clip(trial, limits[:, 0], limits[:, 1])
-        seen = judged(trial)
+        trial[space.columns] += rng.normal(0.0, sigma, space.columns.size)
+        trial = space.clipped(trial)
+        seen = space.judged(trial)
         out.iterations += 1
-        if _keeps(seen, out.after, trial, accept):
-            out.u, out.after = (trial if stored is None else stored(trial)), seen
-            out.kept += 1
+        if space.keeps(seen, out.after, trial):
+            space.kept(out, trial, seen, f"step {i}")
             sigma *= GROW
-            if log is not None:
-                log(f"  step {i}: {len(seen.problems)} problems, score {seen.score * 1000:.1f} mm")
         else:
             sigma = max(MIN_STEP, sigma * SHRINK)
     return out
 
 
-def _keeps(seen: Judgement, best: Judgement, trial: FloatArray, accept: Callable[[FloatArray], bool] | None) -> bool:
-    """A step is kept when it ranks better, does not self-collide and, passing every test, ``accept`` takes it."""
-    return not seen.self_collides and seen.key < best.key and (bool(seen.problems) or accept is None or accept(trial))
-
-
-def coordinate_search(
-    u: FloatArray,
-    columns: npt.NDArray[np.int64],
-    limits: FloatArray,
-    judged: Callable[[FloatArray], Judgement],
-    before: Judgement,
-    *,
-    sweeps: int = SWEEPS,
-    step: float = SWEEP_STEP,
-    accept: Callable[[FloatArray], bool] | None = None,
-    stored: Callable[[FloatArray], FloatArray] | None = None,
-    log: Callable[[str], None] | None = None,
-) -> SearchResult:
-    """Joint by joint: each of ``u[columns]`` (rad, inside ``limits``) turned by +``step``, else by -``step``,
-    the turn kept as :func:`local_search` keeps a step; ``step`` halves each sweep. Stops after a sweep
-    that leaves no problem. A finger a random step moves as a whole can need one joint turned alone
-    (a distal joint opened out of a thin handle): this finds that in a few dozen judgements."""
+def coordinate_search(space: SearchSpace, u: FloatArray, before: Judgement, *, sweeps: int = SWEEPS,
+                      step: float = SWEEP_STEP) -> SearchResult:
+    """Joint by joint: each of ``u[space.columns]`` turned by +``step``, else by -``step`` (rad), the turn
+    kept as :func:`local_search` keeps a step; ``step`` halves each sweep. Stops after a sweep that
+    leaves no problem. A finger a random step moves as a whole can need one joint turned alone (a
+    distal joint opened out of a thin handle): this finds that in a few dozen judgements."""
     out = SearchResult(u=np.asarray(u, dtype=np.float64).copy(), after=before)
     for sweep in range(sweeps):
         delta = step / 2**sweep
-        for c in columns:
+        for c in space.columns:
             for sign in (1.0, -1.0):
                 trial = out.u.copy()
-                trial[c] = np.clip(trial[c] + sign * delta, limits[c, 0], limits[c, 1])
-                seen = judged(trial)
+                trial[c] = trial[c] + sign * delta
+                trial = space.clipped(trial)
+                seen = space.judged(trial)
                 out.iterations += 1
-                if _keeps(seen, out.after, trial, accept):
-                    out.u, out.after = (trial if stored is None else stored(trial)), seen
-                    out.kept += 1
-                    if log is not None:
-                        log(f"  sweep {sweep}, joint column {int(c)} {sign * delta:+.3f} rad: {len(seen.problems)} "
-                            f"problems, score {seen.score * 1000:.1f} mm")
+                if space.keeps(seen, out.after, trial):
+                    space.kept(out, trial, seen, f"sweep {sweep}, joint column {int(c)} {sign * delta:+.3f} rad")
                     break
         if not out.after.problems:
             break

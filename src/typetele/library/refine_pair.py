@@ -22,11 +22,10 @@ from typetele.library.refine import (
     STEP,
     TURN_ARM,
     Judgement,
-    SearchResult,
-    coordinate_search,
+    SearchSpace,
     holding_fingers,
     judge,
-    local_search,
+    search_joints,
 )
 from typetele.library.schema import ManipulationType
 
@@ -131,16 +130,11 @@ def refine_pair(
         return np.concatenate([couplings[s].free_part(kept[s][which]) for s in SIDES])
 
     u0 = np.concatenate([couplings[s].free_part(start[s][which]) for s in SIDES])
-    picked = np.array(columns, dtype=np.int64)
 
     def judged(u: FloatArray) -> Judgement:
         return judge_pair(kind, family, postures_of(u))
 
-    search = local_search(u0, picked, limits, judged, before, iterations=iterations, seed=seed, step=step,
-                          stored=stored, log=log)
-    if search.after.problems and sweeps > 0:
-        more = coordinate_search(search.u, picked, limits, judged, search.after, sweeps=sweeps, stored=stored, log=log)
-        search = SearchResult(u=more.u, after=more.after, iterations=search.iterations + more.iterations,
-                              kept=search.kept + more.kept)
+    space = SearchSpace(np.array(columns, dtype=np.int64), limits, judged, stored=stored, log=log)
+    search = search_joints(space, u0, before, iterations=iterations, seed=seed, step=step, sweeps=sweeps)
     return PairRefineResult(postures=postures_of(search.u), which=which, before=before, after=search.after,
                             iterations=search.iterations, kept=search.kept)
