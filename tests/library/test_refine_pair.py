@@ -106,3 +106,21 @@ def test_refine_postures_adds_a_pair_row_for_a_family_given_both_hands(tmp_path)
                            log=lambda _line: None)
     assert all(r["role"] != "pair" for r in rows)
     assert json.loads((tmp_path / "bimanual_squeeze.json").read_text(encoding="utf-8"))["id"] == "bimanual_squeeze"
+
+
+def test_the_refine_command_reports_the_pair_and_bounds_its_sweeps(tmp_path) -> None:
+    from typer.testing import CliRunner
+
+    from typetele.cli.main import app
+
+    shutil.copy(BUILTIN_DIR / "bimanual_squeeze.json", tmp_path / "bimanual_squeeze.json")
+    runner = CliRunner()
+    args = ["library", "refine", "bimanual_squeeze", "--hand", "leap_right", "--hand", "leap_left",
+            "--iterations", "1", "--dir", str(tmp_path), "--json"]
+    done = runner.invoke(app, [*args, "--sweeps", "0"])
+    assert done.exit_code == 0, done.output
+    report = json.loads(done.stdout[done.stdout.index("{"):])
+    pairs = [(r["hand"], r["problems"]) for r in report["roles"] if r["role"] == "pair"]
+    assert pairs == [("leap", [])]
+    refused = runner.invoke(app, [*args, "--sweeps", "11"])
+    assert refused.exit_code != 0 and "sweeps" in refused.output
