@@ -116,7 +116,7 @@ def test_the_refine_command_reports_the_pair_and_bounds_its_sweeps(tmp_path) -> 
     shutil.copy(BUILTIN_DIR / "bimanual_squeeze.json", tmp_path / "bimanual_squeeze.json")
     runner = CliRunner()
     args = ["library", "refine", "bimanual_squeeze", "--hand", "leap_right", "--hand", "leap_left",
-            "--iterations", "1", "--dir", str(tmp_path), "--json"]
+            "--iterations", "0", "--dir", str(tmp_path), "--json"]  # 0: the sweeps alone
     done = runner.invoke(app, [*args, "--sweeps", "0"])
     assert done.exit_code == 0, done.output
     report = json.loads(done.stdout[done.stdout.index("{"):])

@@ -449,7 +449,9 @@ def refine(
         ..., "--hand", callback=lambda v: [known_hand(h) for h in v], help="Hand model (repeatable)."
     ),
     role: str | None = typer.Option(None, "--role", help="Only this role (default: every role with postures)."),
-    iterations: int = typer.Option(80, "--iterations", callback=number_in(1, 2000), help="Postures to judge."),
+    iterations: int = typer.Option(
+        80, "--iterations", callback=number_in(0, 2000), help="Random steps to judge (0: the sweeps alone)."
+    ),
     seed: int = typer.Option(0, "--seed", callback=number_in(0, 2**31 - 1), help="Search seed."),
     sweeps: int = typer.Option(
         3, "--sweeps", callback=number_in(0, 10),
