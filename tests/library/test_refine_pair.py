@@ -62,10 +62,21 @@ def test_a_side_prefixed_self_collision_is_still_a_self_collision() -> None:
     assert not Judgement(("pair: gravity +x: moves 30 mm (max 20)",), 0.0).self_collides
 
 
+#: the Allegro handover's stretches before the pair refinement: the giver's (left) ring tip ran 11.7 mm into
+#: the receiver's (right) thumb
+OVERLAPPING_STRETCH = {
+    "left": {"rfj0": -0.2598, "rfj1": 0.3561, "rfj2": -0.1444, "rfj3": -0.227},
+    "right": {"thj0": 0.6228, "thj1": 1.163, "thj2": -0.189, "thj3": 1.0215},
+}
+
+
 def test_open_hands_that_overlap_have_their_stretches_searched() -> None:
-    # the stored Allegro handover: the giver's ring tip runs into the receiver's thumb at stretch
     kind = LIBRARY.get("handover")
     start = _stored("handover", "allegro")
+    for side, joints in OVERLAPPING_STRETCH.items():
+        hand = load_hand(f"allegro_{side}")
+        for name, value in joints.items():
+            start[side]["stretch"][hand.joint_names.index(name)] = value
     result = refine_pair(kind, "allegro", start, iterations=0)
     assert any("run into each other at stretch" in p for p in result.before.problems)
     assert result.which == "stretch"
