@@ -254,3 +254,29 @@ def test_refining_the_stretch_leaves_the_contract_as_it_was() -> None:
     np.testing.assert_array_equal(result.contract, np.clip(np.round(v.contract, 4), limits[:, 0], limits[:, 1]))
     with pytest.raises(ValueError, match="which"):
         refine_contract(kind, "hand", "allegro_right", v.stretch, v.contract, which="open", iterations=1)
+
+
+DEEP_DISK = {
+    "thumb_proximal_yaw_joint": 1.1907, "thumb_proximal_pitch_joint": 0.5187, "thumb_intermediate_joint": 0.6919,
+    "thumb_distal_joint": 0.346, "index_proximal_joint": 0.3871, "index_intermediate_joint": 0.3664,
+    "middle_proximal_joint": 0.3733, "middle_intermediate_joint": 0.3517, "ring_proximal_joint": 0.3967,
+    "ring_intermediate_joint": 0.3766, "pinky_proximal_joint": 0.6265, "pinky_intermediate_joint": 0.6212,
+}
+
+
+def test_keep_better_writes_a_posture_that_fails_as_many_tests_by_less(tmp_path) -> None:
+    from typetele.library.authoring import refine_postures
+
+    # an Inspire contract pressing 21.5 mm into a jar lid (max 12): one sweep eases it, not yet enough
+    data = json.loads((BUILTIN_DIR / "power_disk_grasp.json").read_text(encoding="utf-8"))
+    data["roles"]["hand"]["postures"]["inspire_right"]["contract"] = DEEP_DISK
+    (tmp_path / "power_disk_grasp.json").write_text(json.dumps(data, indent=2) + "\n", encoding="utf-8")
+    stored = (tmp_path / "power_disk_grasp.json").read_text(encoding="utf-8")
+    quiet = {"log": lambda _line: None, "directory": tmp_path, "iterations": 0, "sweeps": 1}
+    (plain,) = refine_postures("power_disk_grasp", ["inspire_right"], **quiet)
+    assert plain["problems"] and plain["score_mm"] < plain["score_before_mm"] and not plain["written"]
+    assert (tmp_path / "power_disk_grasp.json").read_text(encoding="utf-8") == stored
+    (kept,) = refine_postures("power_disk_grasp", ["inspire_right"], keep_better=True, **quiet)
+    assert kept["written"] and kept["problems"] and kept["score_mm"] == plain["score_mm"]
+    (again,) = refine_postures("power_disk_grasp", ["inspire_right"], **quiet)  # the next pass starts there
+    assert again["score_before_mm"] == kept["score_mm"]

@@ -457,6 +457,9 @@ def refine(
         3, "--sweeps", callback=number_in(0, 10),
         help="Coordinate sweeps (one joint at a time) after the random search, where tests still fail.",
     ),
+    keep_better: bool = typer.Option(
+        False, "--keep-better", help="Also write a posture that fails as many tests by less (the next pass's start).",
+    ),
     finger: list[str] = typer.Option(None, "--finger", help="Finger to search (repeatable; default: those that hold)."),
     proof: str | None = typer.Option(
         None, "--proof", help="A task whose scripted solution must still succeed (e.g. spray for trigger_grasp)."
@@ -501,6 +504,7 @@ def refine(
         rows += refine_postures(
             type_id, list(hand), role=role, directory=directory or BUILTIN_DIR, iterations=iterations, seed=seed,
             fingers=finger or None, proof=proof, proof_seeds=seeds, proof_operator=proof_operator, sweeps=sweeps,
+            keep_better=keep_better,
             log=lambda line: err_console.print(line, highlight=False, soft_wrap=True),
         )
     failing = [r for r in rows if r["problems"]]

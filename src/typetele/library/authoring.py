@@ -176,6 +176,7 @@ def refine_postures(
     proof_seeds: tuple[int, ...] = (0,),
     proof_operator: str | None = None,
     sweeps: int = 0,
+    keep_better: bool = False,
     log: Callable[[str], None] = print,
 ) -> list[dict[str, Any]]:
     """Refine the stored contract postures of ``type_id`` on ``hands`` and write the improved ones into its file.
@@ -185,7 +186,8 @@ def refine_postures(
     takes the same angles). With ``proof``, a posture passing every test must also let that task's
     scripted solution succeed on ``proof_seeds``, or with ``proof_operator`` succeed in as many of
     that operator's teleoperation trials on those seeds as the stored posture (:func:`trial_proof`).
-    ``sweeps`` coordinate sweeps follow the random search where problems remain.
+    ``sweeps`` coordinate sweeps follow the random search where problems remain. A posture is written
+    when fewer tests fail, or with ``keep_better`` when as many fail by less (so a next pass starts there).
     A stretch posture still overlapping an object is then searched too. A bimanual type given both
     hands of a family (and no ``role``) whose pair test still fails then has both hands searched
     together (:func:`~typetele.library.refine_pair.refine_pair`). Returns one row per role and hand
@@ -235,7 +237,8 @@ def refine_postures(
                                              fingers=fingers, iterations=iterations, seed=seed, which="stretch",
                                              sweeps=sweeps, log=log)
                 pair, after = {"stretch": result.stretch, "contract": result.contract}, result.after
-            written = len(after.problems) < len(before.problems)  # fewer failures, not just a better score
+            # fewer failures; with keep_better also as many that miss by less (a start for the next pass)
+            written = len(after.problems) < len(before.problems) or (keep_better and after.key < before.key)
             if written:
                 stored = data["roles"][role_name]["postures"][hand_name]
                 for key, q in pair.items():
