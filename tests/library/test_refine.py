@@ -280,3 +280,18 @@ def test_keep_better_writes_a_posture_that_fails_as_many_tests_by_less(tmp_path)
     assert kept["written"] and kept["problems"] and kept["score_mm"] == plain["score_mm"]
     (again,) = refine_postures("power_disk_grasp", ["inspire_right"], **quiet)  # the next pass starts there
     assert again["score_before_mm"] == kept["score_mm"]
+
+
+def test_a_posture_kept_on_one_hand_of_a_family_is_tried_on_the_other_by_joint_name() -> None:
+    from typetele.library.authoring import in_joint_order
+
+    right, left = load_hand("allegro_right"), load_hand("allegro_left")
+    assert right.joint_names != left.joint_names and sorted(right.joint_names) == sorted(left.joint_names)
+    q = LIBRARY.vectors("power_sphere_grasp", "allegro_right").contract
+    named = dict(zip(right.joint_names, q, strict=True))
+    on_left = in_joint_order(named, left)
+    for j, name in enumerate(left.joint_names):
+        assert on_left[j] == named[name]
+    assert not np.array_equal(on_left, q)  # the vector itself would have put each angle on another joint
+    with pytest.raises(ValueError, match="thj0"):
+        in_joint_order({k: v for k, v in named.items() if k != "thj0"}, left)

@@ -7,6 +7,8 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from typetele.errors import TypeteleError, UnknownNameError
 from typetele.library.checks import check_postures
 from typetele.library.design import design_pair, search_design
@@ -132,6 +134,15 @@ def trial_proof(task: str, kind, hand_name: str, stretch, contract, which: str, 
     return passes
 
 
+def in_joint_order(named: dict[str, float], hand) -> np.ndarray:  # type: ignore[no-untyped-def]
+    """``{joint name: rad}`` as a (n_joints,) vector in ``hand``'s joint order: the two hands of a family
+    share joint names, not always their order (Allegro's left model lists the ring finger first)."""
+    missing = [j for j in hand.joint_names if j not in named]
+    if missing:
+        raise ValueError(f"{hand.name} joints {missing} are not among {sorted(named)}")
+    return np.array([named[j] for j in hand.joint_names], dtype=np.float64)
+
+
 def _refine_pair_stage(kind, family: str, data: dict[str, Any], iterations: int, seed: int,  # type: ignore[no-untyped-def]
                        sweeps: int, log: Callable[[str], None]) -> dict[str, Any]:
     """Refine both hands of ``family`` together when ``kind``'s pair test fails; write them into ``data``
@@ -208,7 +219,7 @@ def refine_postures(
     for role_name in roles:
         if role_name not in kind.roles:
             raise UnknownNameError(f"role of {type_id}", role_name, list(kind.roles))
-        kept: dict[str, Any] = {}  # family -> a contract kept on one of its hands
+        kept: dict[str, Any] = {}  # family -> {joint name: rad} of the postures passing on one of its hands
         for hand_name in hands:
             hand = load_hand(hand_name)
             v = library.vectors(type_id, hand_name, role_name)
@@ -223,7 +234,7 @@ def refine_postures(
             pair, after = {"stretch": v.stretch, "contract": v.contract}, before
             family = hand_name.rsplit("_", 1)[0]
             if before.problems and family in kept:
-                tried = {k: as_stored(hand, q) for k, q in kept[family].items()}
+                tried = {k: as_stored(hand, in_joint_order(named, hand)) for k, named in kept[family].items()}
                 seen = judge(kind, role_name, hand_name, tried["stretch"], tried["contract"])
                 if not seen.problems and (accept is None or accept(tried[searched_posture(kind)])):
                     pair, after = tried, seen
@@ -244,7 +255,7 @@ def refine_postures(
                 for key, q in pair.items():
                     stored[key] = stored_joints(hand, q)
             if not after.problems:
-                kept.setdefault(family, pair)
+                kept.setdefault(family, {k: dict(zip(hand.joint_names, q, strict=True)) for k, q in pair.items()})
             rows.append({"type": type_id, "role": role_name, "hand": hand_name, "written": written,
                          "problems_before": list(before.problems), "problems": list(after.problems),
                          "score_before_mm": round(before.score * 1000, 1), "score_mm": round(after.score * 1000, 1)})
