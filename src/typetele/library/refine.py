@@ -13,8 +13,9 @@ static checks miss, how far the objects move under gravity (each direction cappe
 built round the design pose, a trigger, would be off by as much), and how far a function test falls
 short. The contract is searched, or the stretch of a type whose function test is done open (a palm
 press, an edge sweep). The step size grows by :data:`GROW` after a kept step and shrinks by
-:data:`SHRINK` after a refused one. A posture that self-collides is never kept. Deterministic for a
-given seed.
+:data:`SHRINK` after a refused one. Where problems remain, :func:`coordinate_search` turns one
+joint at a time by the same rule (:func:`search_joints` runs both over one :class:`SearchSpace`).
+A posture that self-collides is never kept. Deterministic for a given seed.
 """
 
 from __future__ import annotations
