@@ -143,6 +143,21 @@ def in_joint_order(named: dict[str, float], hand) -> np.ndarray:  # type: ignore
     return np.array([named[j] for j in hand.joint_names], dtype=np.float64)
 
 
+def _store(data: dict[str, Any], role: str, hand_name: str, pair: dict[str, Any]) -> None:
+    """Write ``pair`` ({"stretch"|"contract": (n_joints,) rad}) as ``hand_name``'s postures of ``role`` into
+    ``data`` (a type file's JSON)."""
+    stored = data["roles"][role]["postures"][hand_name]
+    for key, q in pair.items():
+        stored[key] = stored_joints(load_hand(hand_name), q)
+
+
+def _row(type_id: str, role: str, hand: str, written: bool, before, after) -> dict[str, Any]:  # type: ignore[no-untyped-def]
+    """One row of :func:`refine_postures` from the judgements ``before`` and ``after``."""
+    return {"type": type_id, "role": role, "hand": hand, "written": written,
+            "problems_before": list(before.problems), "problems": list(after.problems),
+            "score_before_mm": round(before.score * 1000, 1), "score_mm": round(after.score * 1000, 1)}
+
+
 def _refine_pair_stage(kind, family: str, data: dict[str, Any], iterations: int, seed: int,  # type: ignore[no-untyped-def]
                        sweeps: int, log: Callable[[str], None]) -> dict[str, Any]:
     """Refine both hands of ``family`` together when ``kind``'s pair test fails; write them into ``data``
@@ -164,14 +179,10 @@ def _refine_pair_stage(kind, family: str, data: dict[str, Any], iterations: int,
     written = after.key[0] < before.key[0]  # fewer failures, a role's own counted as ROLE_WEIGHT
     if written:
         for side, hand_name in hands.items():
-            stored = data["roles"][kind.hand_roles[side]]["postures"][hand_name]
-            for key, q in postures[side].items():
-                stored[key] = stored_joints(load_hand(hand_name), q)
+            _store(data, kind.hand_roles[side], hand_name, postures[side])
     log(f"{kind.id} pair on {family}: {len(before.problems)} -> {len(after.problems)} problems"
         f"{' (written)' if written else ''}")
-    return {"type": kind.id, "role": "pair", "hand": family, "written": written,
-            "problems_before": list(before.problems), "problems": list(after.problems),
-            "score_before_mm": round(before.score * 1000, 1), "score_mm": round(after.score * 1000, 1)}
+    return _row(kind.id, "pair", family, written, before, after)
 
 
 def refine_postures(
@@ -251,14 +262,10 @@ def refine_postures(
             # fewer failures; with keep_better also as many that miss by less (a start for the next pass)
             written = len(after.problems) < len(before.problems) or (keep_better and after.key < before.key)
             if written:
-                stored = data["roles"][role_name]["postures"][hand_name]
-                for key, q in pair.items():
-                    stored[key] = stored_joints(hand, q)
+                _store(data, role_name, hand_name, pair)
             if not after.problems:
                 kept.setdefault(family, {k: dict(zip(hand.joint_names, q, strict=True)) for k, q in pair.items()})
-            rows.append({"type": type_id, "role": role_name, "hand": hand_name, "written": written,
-                         "problems_before": list(before.problems), "problems": list(after.problems),
-                         "score_before_mm": round(before.score * 1000, 1), "score_mm": round(after.score * 1000, 1)})
+            rows.append(_row(type_id, role_name, hand_name, written, before, after))
             log(f"{type_id}/{role_name} on {hand_name}: {len(before.problems)} -> {len(after.problems)} problems"
                 f"{' (written)' if written else ''}")
     from typetele.library.schema import parse_type
